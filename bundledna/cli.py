@@ -1,0 +1,88 @@
+"""The ``bundledna`` command line: argument parsing, logging and exit codes.
+
+Exit status: 0 on success, 1 on a user error (bad input or option; a one-line ``error: …`` on
+stderr, no traceback), 2 on an internal failure. Results go to files or stdout; progress and
+summaries go to stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+
+from . import __version__
+
+# Each module in bundledna.commands provides ``register(subparsers)``, which adds its parser
+# and sets ``func`` (called with the parsed arguments, returning an exit status).
+COMMANDS = ("spectrum", "demo")
+
+
+class UsageError(Exception):
+    """A user error detected by the command line itself."""
+
+
+def _user_errors() -> tuple[type[BaseException], ...]:
+    from descriptors.eigen import EigenSolverError
+
+    return (UsageError, ValueError, FileNotFoundError, IsADirectoryError, PermissionError,
+            EigenSolverError)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # argparse's own usage errors follow the same contract
+        self.exit(1, f"error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="bundledna",
+        description="Laplacian spectra of all real line bundles of triangle meshes: "
+        "multi-bundle Shape-DNA, bundle heat kernel signatures, zero-set cycles, retrieval.",
+    )
+    parser.add_argument("--version", action="version", version=f"bundledna {__version__}")
+    parser.add_argument("-v", "--verbose", action="store_true", help="log details on stderr")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks of failures")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for name in COMMANDS:
+        importlib.import_module(f"bundledna.commands.{name}").register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version, or a usage error (already printed)
+        return int(exc.code or 0)
+    logging.basicConfig(
+        level=logging.INFO if args.verbose else logging.WARNING,
+        format="%(levelname)s: %(message)s",
+        stream=sys.stderr,
+    )
+    try:
+        return int(args.func(args) or 0)
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130
+    except _user_errors() as exc:
+        if args.debug:
+            raise
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        return 1
+    except Exception as exc:  # the contract: one line, exit 2, no traceback unless --debug
+        if args.debug:
+            raise
+        print(f"internal error: {type(exc).__name__}: {_one_line(exc)}", file=sys.stderr)
+        return 2
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip() or type(exc).__name__
+    return " ".join(text.split())
+
+
+if __name__ == "__main__":
+    sys.exit(main())

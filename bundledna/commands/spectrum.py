@@ -1,0 +1,72 @@
+"""``bundledna spectrum MESH``: eigenvalues of the selected bundles (DESIGN.md §6)."""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from ..output import write_json
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "spectrum",
+        help="Laplacian spectra of the line bundles of a mesh",
+        description="Compute the first k Laplacian eigenvalues of every selected real line "
+        "bundle of a triangle mesh (OBJ, OFF, PLY, STL) and write them as JSON.",
+    )
+    p.add_argument("mesh", metavar="MESH", help="mesh file")
+    p.add_argument("--k", type=int, default=50, help="eigenvalues per bundle (default 50)")
+    p.add_argument("--order", type=int, choices=(1, 2, 3), default=1,
+                   help="Lagrange element order (default 1)")
+    p.add_argument("--bundles", default="all",
+                   help="'all' (default), 'trivial', or comma-separated CHI strings of 0/1, "
+                   "one character per generator")
+    p.add_argument("--bc", default="neumann",
+                   help="boundary condition: neumann (default), dirichlet, or one per boundary "
+                   "loop, comma-separated, loops ordered by smallest vertex index")
+    p.add_argument("--generators", choices=("shortest", "bfs"), default="shortest",
+                   help="tree-cotree variant (default shortest)")
+    p.add_argument("--largest-component", action="store_true",
+                   help="keep the largest connected component instead of refusing several")
+    p.add_argument("--max-beta", type=int, default=None,
+                   help="largest beta for which --bundles all is accepted (default 12)")
+    p.add_argument("--json", metavar="OUT", default="-",
+                   help="output file, '-' for stdout (default)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from descriptors.spectra import MAX_ALL_BETA, load_mesh, prepare, select_bundles, solve_bundles
+
+    if args.k < 1:
+        raise ValueError(f"--k must be positive, got {args.k}")
+    t0 = time.perf_counter()
+    V, F = load_mesh(args.mesh, largest_component=args.largest_component)
+    problem = prepare(V, F, order=args.order, generators=args.generators, bc=args.bc)
+    info = problem.info
+    max_beta = MAX_ALL_BETA if args.max_beta is None else args.max_beta
+    chis = select_bundles(args.bundles, info.beta, max_beta)
+    print(
+        f"{args.mesh}: {info.vertices} vertices, {info.faces} faces, genus {info.genus}, "
+        f"{info.boundary_loops} boundary loops, beta {info.beta}; "
+        f"{len(chis)} bundle(s), P{args.order}, k={args.k}",
+        file=sys.stderr,
+    )
+
+    def progress(i, n, chi):
+        print(f"  bundle {i + 1}/{n} chi={chi or '(none)'}", file=sys.stderr)
+
+    spectra = solve_bundles(problem, args.k, chis, max_beta=max_beta, progress=progress)
+    doc = spectra.as_dict(path=str(args.mesh))
+    doc["seconds"] = time.perf_counter() - t0
+    write_json(doc, args.json)
+    worst = max(float(b.residuals.max()) for b in spectra.bundles)
+    print(
+        f"done in {doc['seconds']:.2f} s; lowest eigenvalue per bundle: "
+        + ", ".join(f"{b.chi or '-'}={b.eigenvalues[0]:.6g}" for b in spectra.bundles[:8])
+        + (" ..." if len(spectra.bundles) > 8 else "")
+        + f"; max residual {worst:.1e}",
+        file=sys.stderr,
+    )
+    return 0

@@ -1,0 +1,309 @@
+"""Lagrange P1–P3 finite elements on flat triangles with sign-flipped (bundle) assembly.
+
+Local matrices come from each face's three edge lengths only (the intrinsic metric), using
+exact integration of polynomials in barycentric coordinates. Global degrees of freedom:
+vertices ``0..n-1``; for P2 one node per edge, ``n + e``; for P3 two nodes per edge,
+``n + 2e`` (nearer the lower vertex id) and ``n + 2e + 1``, then one bubble per face,
+``n + 2 ne + f``.
+
+Signed assembly: the global entry (p, q) sums σ_p(f) σ_q(f) K_f[p, q] over the faces f that
+contain both nodes. Two faces share at most one edge, and across an edge both factors flip
+together, so the product is the same in every such face: the bundle matrix is the trivial
+one with one sign per nonzero. :class:`Discretization` therefore assembles once and re-signs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cache
+from math import factorial
+
+import numpy as np
+import scipy.sparse as sp
+
+from .bundle import edge_signs, vertex_signs
+from .mesh import face_areas_from_lengths
+from .topology import EdgeTopology, boundary_loops, edge_topology
+
+ORDERS = (1, 2, 3)
+
+
+def _lattice_nodes(order: int) -> list[tuple[int, int, int]]:
+    """Barycentric multi-indices of the local nodes in the project's local order."""
+    n = order
+    nodes = [(n, 0, 0), (0, n, 0), (0, 0, n)]
+    if n == 2:
+        nodes += [(0, 1, 1), (1, 0, 1), (1, 1, 0)]  # edge k is opposite corner k
+    elif n == 3:
+        for k in range(3):
+            p, q = (k + 1) % 3, (k + 2) % 3
+            for near_p in (True, False):  # node nearer corner p first
+                a = [0, 0, 0]
+                a[p], a[q] = (2, 1) if near_p else (1, 2)
+                nodes.append(tuple(a))
+        nodes.append((1, 1, 1))
+    return nodes
+
+
+def _poly_mul(p: dict, q: dict) -> dict:
+    out: dict = {}
+    for ea, ca in p.items():
+        for eb, cb in q.items():
+            e = (ea[0] + eb[0], ea[1] + eb[1], ea[2] + eb[2])
+            out[e] = out.get(e, 0.0) + ca * cb
+    return out
+
+
+def _poly_diff(p: dict, a: int) -> dict:
+    out: dict = {}
+    for e, c in p.items():
+        if e[a]:
+            f = list(e)
+            f[a] -= 1
+            out[tuple(f)] = out.get(tuple(f), 0.0) + c * e[a]
+    return out
+
+
+def _poly_integral(p: dict) -> float:
+    """∫_T p(λ) dA / area(T), exact: ∫ λ^α dA = 2A α! / (|α| + 2)!."""
+    return sum(
+        c * 2.0 * factorial(e[0]) * factorial(e[1]) * factorial(e[2]) / factorial(sum(e) + 2)
+        for e, c in p.items()
+    )
+
+
+def _lagrange_basis(order: int) -> list[dict]:
+    basis = []
+    for alpha in _lattice_nodes(order):
+        phi = {(0, 0, 0): 1.0}
+        for a in range(3):
+            for j in range(alpha[a]):
+                e = [0, 0, 0]
+                e[a] = 1
+                # factor (order λ_a − j) / (j + 1)
+                phi = _poly_mul(phi, {tuple(e): order / (j + 1), (0, 0, 0): -j / (j + 1)})
+        basis.append(phi)
+    return basis
+
+
+@cache
+def reference_tensors(order: int) -> tuple[np.ndarray, np.ndarray]:
+    """Geometry-free parts of the local matrices.
+
+    Returns
+    -------
+    R : (3, 3, nl, nl) array
+        ``R[a, b, p, q] = ∫ ∂_a φ_p ∂_b φ_q dA / area``, derivatives in barycentric λ_a.
+    Mref : (nl, nl) array
+        ``∫ φ_p φ_q dA / area``.
+    """
+    if order not in ORDERS:
+        raise ValueError(f"element order must be one of {ORDERS}, got {order}")
+    basis = _lagrange_basis(order)
+    nl = len(basis)
+    d = [[_poly_diff(phi, a) for a in range(3)] for phi in basis]
+    R = np.zeros((3, 3, nl, nl))
+    Mref = np.zeros((nl, nl))
+    for p in range(nl):
+        for q in range(nl):
+            Mref[p, q] = _poly_integral(_poly_mul(basis[p], basis[q]))
+            for a in range(3):
+                for b in range(3):
+                    R[a, b, p, q] = _poly_integral(_poly_mul(d[p][a], d[q][b]))
+    R.setflags(write=False)
+    Mref.setflags(write=False)
+    return R, Mref
+
+
+def local_matrices(L: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]:
+    """Local stiffness and mass matrices of every face from its edge lengths.
+
+    With barycentric gradients, area·∇λ_a·∇λ_a = l_a²/(4A) and, for a ≠ b with c the third
+    index, area·∇λ_a·∇λ_b = (l_c² − l_a² − l_b²)/(8A).
+
+    Parameters
+    ----------
+    L : (m, 3) array
+        Edge lengths, ``L[f, i]`` opposite corner ``i``.
+    order : {1, 2, 3}
+
+    Returns
+    -------
+    K, M : (m, nl, nl) arrays
+    """
+    R, Mref = reference_tensors(order)
+    area = face_areas_from_lengths(L)
+    l2 = L**2
+    G = np.empty((len(L), 3, 3))
+    for a in range(3):
+        G[:, a, a] = l2[:, a] / (4 * area)
+        b, c = (a + 1) % 3, (a + 2) % 3
+        G[:, a, b] = G[:, b, a] = (l2[:, c] - l2[:, a] - l2[:, b]) / (8 * area)
+    K = np.einsum("fab,abpq->fpq", G, R, optimize=True)
+    M = area[:, None, None] * Mref[None]
+    return K, M
+
+
+def dof_map(F: np.ndarray, topo: EdgeTopology, order: int) -> tuple[np.ndarray, int]:
+    """Global degree of freedom of every local node.
+
+    Returns
+    -------
+    dofs : (m, nl) int64 array
+    n_dofs : int
+    """
+    n = int(F.max()) + 1
+    ne = len(topo.edges)
+    if order == 1:
+        return F.astype(np.int64), n
+    if order == 2:
+        return np.hstack([F, n + topo.face_edges]).astype(np.int64), n + ne
+    m = len(F)
+    cols = [F]
+    for k in range(3):
+        e = topo.face_edges[:, k]
+        p, q = F[:, (k + 1) % 3], F[:, (k + 2) % 3]
+        # the edge's first global node is the one nearer its lower vertex id
+        near_p = n + 2 * e + (p > q)
+        near_q = n + 2 * e + (p < q)
+        cols += [near_p[:, None], near_q[:, None]]
+    cols.append((n + 2 * ne + np.arange(m))[:, None])
+    return np.hstack(cols).astype(np.int64), n + 2 * ne + m
+
+
+@dataclass(frozen=True)
+class Discretization:
+    """A mesh's FE space of one order, with the trivial matrices assembled once.
+
+    Attributes
+    ----------
+    F, L : arrays
+        Faces and edge lengths.
+    order : int
+    topo : EdgeTopology
+    dofs : (m, nl) int64
+        Global node of each local node.
+    n_dofs : int
+    indptr, indices : arrays
+        CSC pattern shared by every bundle's matrices.
+    stiffness, mass : (nnz,) arrays
+        Trivial-bundle values on the pattern.
+    rep_face, rep_p, rep_q : (nnz,) arrays
+        One contributing (face, local row, local column) per nonzero, to read its sign.
+    """
+
+    F: np.ndarray
+    L: np.ndarray
+    order: int
+    topo: EdgeTopology
+    dofs: np.ndarray
+    n_dofs: int
+    indptr: np.ndarray
+    indices: np.ndarray
+    stiffness: np.ndarray
+    mass: np.ndarray
+    rep_face: np.ndarray
+    rep_p: np.ndarray
+    rep_q: np.ndarray
+
+    def node_signs(self, S: np.ndarray | None) -> np.ndarray:
+        """Gauge sign of every local node for transition set ``S`` (``None``: trivial).
+
+        Returns
+        -------
+        (m, nl) float64 array of ±1
+        """
+        m, nl = self.dofs.shape
+        if S is None or not np.any(S):
+            return np.ones((m, nl))
+        sv = vertex_signs(self.F, self.topo, S)
+        if self.order == 1:
+            return sv
+        se = edge_signs(self.topo, S, m)
+        if self.order == 2:
+            return np.hstack([sv, se])
+        return np.hstack([sv, np.repeat(se, 2, axis=1), np.ones((m, 1))])
+
+    def matrices(self, S: np.ndarray | None = None) -> tuple[sp.csc_matrix, sp.csc_matrix]:
+        """Stiffness A and mass B of the bundle with transition set ``S``."""
+        shape = (self.n_dofs, self.n_dofs)
+        if S is None or not np.any(S):
+            sA, sB = self.stiffness, self.mass
+        else:
+            sig = self.node_signs(S)
+            s = sig[self.rep_face, self.rep_p] * sig[self.rep_face, self.rep_q]
+            sA, sB = self.stiffness * s, self.mass * s
+        A = sp.csc_matrix((sA, self.indices, self.indptr), shape=shape)
+        B = sp.csc_matrix((sB, self.indices, self.indptr), shape=shape)
+        return A, B
+
+    def boundary_dofs(self, loops: np.ndarray | None = None) -> np.ndarray:
+        """Global nodes on the boundary (of the given loops only, if ``loops`` is given).
+
+        Loops are numbered as in :func:`descriptors.topology.boundary_loops`.
+        """
+        n = int(self.F.max()) + 1
+        vloop = boundary_loops(self.topo, n)
+        vsel = vloop >= 0 if loops is None else np.isin(vloop, loops) & (vloop >= 0)
+        out = [np.flatnonzero(vsel)]
+        if self.order > 1:
+            be = np.flatnonzero(self.topo.boundary & vsel[self.topo.edges[:, 0]])
+            if self.order == 2:
+                out.append(n + be)
+            else:
+                out += [n + 2 * be, n + 2 * be + 1]
+        return np.sort(np.concatenate(out))
+
+
+def discretize(
+    F: np.ndarray, L: np.ndarray, order: int = 1, topo: EdgeTopology | None = None
+) -> Discretization:
+    """Build the FE space of ``order`` on a validated mesh and assemble its trivial matrices.
+
+    Parameters
+    ----------
+    F : (m, 3) int array
+    L : (m, 3) float array
+        Edge lengths, ``L[f, i]`` opposite corner ``i``.
+    order : {1, 2, 3}
+    topo : EdgeTopology, optional
+
+    Returns
+    -------
+    Discretization
+    """
+    if order not in ORDERS:
+        raise ValueError(f"element order must be one of {ORDERS}, got {order}")
+    if topo is None:
+        topo = edge_topology(F)
+    K, M = local_matrices(L, order)
+    dofs, n_dofs = dof_map(F, topo, order)
+    m, nl = dofs.shape
+    rows = np.broadcast_to(dofs[:, :, None], (m, nl, nl)).ravel()
+    cols = np.broadcast_to(dofs[:, None, :], (m, nl, nl)).ravel()
+    key = cols * n_dofs + rows  # column-major order for CSC
+    order_ = np.argsort(key, kind="stable")
+    skey = key[order_]
+    starts = np.flatnonzero(np.concatenate([[True], skey[1:] != skey[:-1]]))
+    ukey = skey[starts]
+    indices = (ukey % n_dofs).astype(np.int32)
+    colcount = np.bincount(ukey // n_dofs, minlength=n_dofs)
+    indptr = np.concatenate([[0], np.cumsum(colcount)]).astype(np.int32)
+    stiffness = np.add.reduceat(K.ravel()[order_], starts)
+    mass = np.add.reduceat(M.ravel()[order_], starts)
+    rep = order_[starts]
+    return Discretization(
+        F=F,
+        L=L,
+        order=order,
+        topo=topo,
+        dofs=dofs,
+        n_dofs=n_dofs,
+        indptr=indptr,
+        indices=indices,
+        stiffness=stiffness,
+        mass=mass,
+        rep_face=rep // (nl * nl),
+        rep_p=(rep // nl) % nl,
+        rep_q=rep % nl,
+    )

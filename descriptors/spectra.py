@@ -1,0 +1,372 @@
+"""The public "spectra of these bundles" call.
+
+:func:`prepare` validates a mesh and builds everything shared by its bundles (topology,
+generators, FE space, trivial matrices); :func:`solve_bundles` computes the spectra of a
+selection of bundles on it; :func:`bundle_spectra` does both.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .eigen import EigenResult, eigensolve
+from .fem import Discretization, discretize
+from .mesh import MeshInfo, edge_lengths, mesh_info, read_mesh, validate_mesh
+from .topology import Generators, all_chis, edge_topology, parse_chi, transition_set, tree_cotree
+
+log = logging.getLogger(__name__)
+
+# "all" bundles is refused past this beta (2**12 = 4096 eigenproblems).
+MAX_ALL_BETA = 12
+
+BOUNDARY_CONDITIONS = ("neumann", "dirichlet")
+
+
+class BundleSelectionError(ValueError):
+    """A bundle selection that does not fit the mesh."""
+
+
+@dataclass(frozen=True)
+class BundleProblem:
+    """A validated mesh with everything its bundles share.
+
+    Attributes
+    ----------
+    V, F, L : arrays
+        Validated vertices, faces and edge lengths.
+    info : MeshInfo
+    generators : Generators
+    discretization : Discretization
+    boundary_condition : tuple of str
+        One of ``"neumann"``/``"dirichlet"`` per boundary loop (empty for a closed surface).
+    dirichlet_dofs : (d,) int array
+        Global nodes removed by Dirichlet conditions.
+    """
+
+    V: np.ndarray
+    F: np.ndarray
+    L: np.ndarray
+    info: MeshInfo
+    generators: Generators
+    discretization: Discretization
+    boundary_condition: tuple[str, ...]
+    dirichlet_dofs: np.ndarray
+
+    @property
+    def order(self) -> int:
+        return self.discretization.order
+
+    @property
+    def beta(self) -> int:
+        return self.generators.beta
+
+    @property
+    def boundary_condition_label(self) -> str:
+        """``"neumann"``, ``"dirichlet"``, or the per-loop list joined by commas."""
+        bc = set(self.boundary_condition)
+        if len(bc) <= 1:
+            return next(iter(bc)) if bc else "neumann"
+        return ",".join(self.boundary_condition)
+
+
+@dataclass(frozen=True)
+class BundleSpectrum:
+    """Eigenpairs of one bundle.
+
+    Attributes
+    ----------
+    chi : str
+        Active generators ('0'/'1' per generator).
+    trivial : bool
+    eigenvalues : (k,) array
+        Raw (not normalized), ascending.
+    eigenvectors : (n_dofs, k) array
+        B-orthonormal, in the gauge of ``transition``; zero at Dirichlet nodes.
+    residuals : (k,) array
+    transition : (ne,) bool array
+        Transition set used.
+    solver : EigenResult
+        Provenance (factorization, shift, solves); its arrays are those of the reduced
+        problem when Dirichlet nodes were removed.
+    """
+
+    chi: str
+    trivial: bool
+    eigenvalues: np.ndarray
+    eigenvectors: np.ndarray
+    residuals: np.ndarray
+    transition: np.ndarray
+    solver: EigenResult
+
+
+@dataclass(frozen=True)
+class Spectra:
+    """Spectra of a selection of bundles of one mesh."""
+
+    problem: BundleProblem
+    k: int
+    bundles: tuple[BundleSpectrum, ...]
+
+    def bundle(self, chi: str) -> BundleSpectrum:
+        for b in self.bundles:
+            if b.chi == chi:
+                return b
+        raise KeyError(chi)
+
+    def as_dict(self, path: str | None = None) -> dict:
+        """The JSON document of ``bundledna spectrum`` (DESIGN.md §6)."""
+        p = self.problem
+        return {
+            "mesh": {"path": path, **p.info.as_dict()},
+            "order": p.order,
+            "k": self.k,
+            "boundary_condition": p.boundary_condition_label,
+            "generators": [g.as_dict() for g in p.generators.generators],
+            "bundles": [
+                {
+                    "chi": b.chi,
+                    "trivial": b.trivial,
+                    "eigenvalues": b.eigenvalues.tolist(),
+                    "residuals": b.residuals.tolist(),
+                    "factorization": b.solver.factorization,
+                    "shift": b.solver.shift,
+                }
+                for b in self.bundles
+            ],
+        }
+
+
+def parse_boundary_condition(bc: str | Sequence[str], n_loops: int) -> tuple[str, ...]:
+    """One condition per boundary loop from ``"neumann"``, ``"dirichlet"`` or a per-loop list.
+
+    A per-loop list is a sequence or a comma-separated string in loop order (loops are
+    numbered by their smallest vertex index).
+    """
+    items = bc.split(",") if isinstance(bc, str) else list(bc)
+    items = [s.strip().lower() for s in items]
+    bad = [s for s in items if s not in BOUNDARY_CONDITIONS]
+    if bad:
+        raise ValueError(
+            f"unknown boundary condition {bad[0]!r}; choose from {', '.join(BOUNDARY_CONDITIONS)}"
+        )
+    if len(items) == 1:
+        return tuple(items * n_loops)
+    if len(items) != n_loops:
+        raise ValueError(
+            f"{len(items)} boundary conditions given for a mesh with {n_loops} boundary loops"
+        )
+    return tuple(items)
+
+
+def load_mesh(
+    path: str | os.PathLike, largest_component: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
+    """Read and validate a mesh file; see :func:`descriptors.mesh.validate_mesh`."""
+    V, F = read_mesh(path)
+    V, F, _ = validate_mesh(V, F, largest_component=largest_component)
+    return V, F
+
+
+def prepare(
+    V: np.ndarray,
+    F: np.ndarray,
+    order: int = 1,
+    lengths: np.ndarray | None = None,
+    generators: str = "shortest",
+    root: int | None = None,
+    bc: str | Sequence[str] = "neumann",
+    largest_component: bool = False,
+) -> BundleProblem:
+    """Validate a mesh and build what all its bundles share.
+
+    Parameters
+    ----------
+    V : (n, 3) array
+    F : (m, 3) int array
+    order : {1, 2, 3}
+        Lagrange element order.
+    lengths : (m, 3) array, optional
+        Intrinsic edge lengths (``lengths[f, i]`` opposite corner ``i``), for abstract
+        triangulations such as flat tori; default: from ``V``.
+    generators : {"shortest", "bfs"}
+        Tree–cotree variant.
+    root : int, optional
+        Base vertex of the trees on a closed surface.
+    bc : str or sequence of str
+        ``"neumann"``, ``"dirichlet"``, or one per boundary loop.
+    largest_component : bool
+        Keep the largest component instead of refusing several.
+
+    Returns
+    -------
+    BundleProblem
+    """
+    V, F, L = validate_mesh(V, F, lengths=lengths, largest_component=largest_component)
+    if L is None:
+        L = edge_lengths(V, F)
+    topo = edge_topology(F)
+    info = mesh_info(F, L)
+    gens = tree_cotree(F, L, topo, method=generators, root=root)
+    disc = discretize(F, L, order, topo)
+    bcs = parse_boundary_condition(bc, info.boundary_loops)
+    dirichlet_loops = [i for i, c in enumerate(bcs) if c == "dirichlet"]
+    ddofs = disc.boundary_dofs(dirichlet_loops) if dirichlet_loops else np.zeros(0, np.int64)
+    return BundleProblem(V, F, L, info, gens, disc, bcs, ddofs)
+
+
+def select_bundles(bundles: str | Sequence[str], beta: int, max_beta: int = MAX_ALL_BETA) -> list:
+    """χ strings for ``"all"``, ``"trivial"``, a comma-separated string or a list of χ."""
+    if isinstance(bundles, str) and bundles == "all":
+        if beta > max_beta:
+            raise BundleSelectionError(
+                f"this mesh has beta = {beta}, i.e. 2^{beta} bundles; 'all' is limited to "
+                f"beta <= {max_beta}: choose bundles explicitly (e.g. 'trivial' or a "
+                f"comma-separated list of {beta}-character 0/1 strings)"
+            )
+        return all_chis(beta)
+    if isinstance(bundles, str) and bundles == "trivial":
+        return ["0" * beta]
+    items = bundles.split(",") if isinstance(bundles, str) else list(bundles)
+    chis = []
+    for c in items:
+        c = c.strip()
+        if c == "trivial":
+            c = "0" * beta
+        try:
+            parse_chi(c, beta)
+        except ValueError as exc:
+            raise BundleSelectionError(str(exc)) from None
+        if c not in chis:
+            chis.append(c)
+    if not chis:
+        raise BundleSelectionError("no bundles selected")
+    return chis
+
+
+def default_shift(problem: BundleProblem) -> float:
+    """A small negative shift on the scale of the first eigenvalues (Weyl: 4π/area)."""
+    return -1e-2 * 4 * np.pi / problem.info.area
+
+
+def solve_bundle(
+    problem: BundleProblem,
+    chi: str,
+    k: int,
+    shift: float | None = None,
+    factorization: str = "auto",
+) -> BundleSpectrum:
+    """Eigenpairs of one bundle of a prepared mesh."""
+    S = transition_set(problem.generators, chi)
+    A, B = problem.discretization.matrices(S)
+    n = problem.discretization.n_dofs
+    keep = None
+    if problem.dirichlet_dofs.size:
+        keep = np.setdiff1d(np.arange(n), problem.dirichlet_dofs)
+        A, B = A[keep][:, keep], B[keep][:, keep]
+    sigma = default_shift(problem) if shift is None else shift
+    res = eigensolve(A, B, k, sigma, factorization=factorization)
+    X = res.eigenvectors
+    if keep is not None:
+        full = np.zeros((n, X.shape[1]))
+        full[keep] = X
+        X = full
+    return BundleSpectrum(
+        chi=chi,
+        trivial="1" not in chi,
+        eigenvalues=res.eigenvalues,
+        eigenvectors=X,
+        residuals=res.residuals,
+        transition=S,
+        solver=res,
+    )
+
+
+def solve_bundles(
+    problem: BundleProblem,
+    k: int = 50,
+    bundles: str | Sequence[str] = "all",
+    shift: float | None = None,
+    factorization: str = "auto",
+    max_beta: int = MAX_ALL_BETA,
+    progress=None,
+) -> Spectra:
+    """Spectra of the selected bundles of a prepared mesh.
+
+    Parameters
+    ----------
+    problem : BundleProblem
+    k : int
+        Eigenpairs per bundle.
+    bundles : "all", "trivial", comma-separated string or list of χ strings
+    shift : float, optional
+        Shift σ of shift-invert (default :func:`default_shift`).
+    factorization : {"auto", "cholmod", "superlu", "dense"}
+    max_beta : int
+        Largest beta for which ``"all"`` is accepted.
+    progress : callable, optional
+        Called as ``progress(i, n, chi)`` before each bundle.
+
+    Returns
+    -------
+    Spectra
+    """
+    chis = select_bundles(bundles, problem.beta, max_beta)
+    out = []
+    for i, chi in enumerate(chis):
+        if progress is not None:
+            progress(i, len(chis), chi)
+        out.append(solve_bundle(problem, chi, k, shift, factorization))
+    return Spectra(problem, k, tuple(out))
+
+
+def bundle_spectra(
+    V: np.ndarray,
+    F: np.ndarray,
+    k: int = 50,
+    order: int = 1,
+    bundles: str | Sequence[str] = "all",
+    bc: str | Sequence[str] = "neumann",
+    generators: str = "shortest",
+    lengths: np.ndarray | None = None,
+    root: int | None = None,
+    largest_component: bool = False,
+    **solver_options,
+) -> Spectra:
+    """First ``k`` eigenpairs of the Laplacian on each selected real line bundle of a mesh.
+
+    Parameters
+    ----------
+    V : (n, 3) array
+    F : (m, 3) int array
+    k : int
+    order : {1, 2, 3}
+    bundles : "all", "trivial", comma-separated string or list of χ strings
+        χ has one '0'/'1' per generator (character i: generator i active).
+    bc : "neumann", "dirichlet" or one per boundary loop
+    generators : {"shortest", "bfs"}
+    lengths : (m, 3) array, optional
+        Intrinsic edge lengths.
+    root : int, optional
+    largest_component : bool
+    **solver_options
+        ``shift``, ``factorization``, ``max_beta`` of :func:`solve_bundles`.
+
+    Returns
+    -------
+    Spectra
+
+    Examples
+    --------
+    >>> from experiments.shapes import torus_of_revolution  # doctest: +SKIP
+    >>> V, F = torus_of_revolution(1.0, 0.4, 60, 24)  # doctest: +SKIP
+    >>> s = bundle_spectra(V, F, k=10)  # doctest: +SKIP
+    >>> [b.chi for b in s.bundles]  # doctest: +SKIP
+    ['00', '10', '01', '11']
+    """
+    problem = prepare(V, F, order, lengths, generators, root, bc, largest_component)
+    return solve_bundles(problem, k, bundles, **solver_options)

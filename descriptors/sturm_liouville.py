@@ -1,0 +1,271 @@
+"""One-dimensional Sturm–Liouville reference for surfaces of revolution (seed paper §4.2.2).
+
+A surface of revolution with arc-length parametrized profile ``(x(t), z(t))``, ``t ∈ [0, L]``,
+has the metric ``dt² + w(t)² dφ²`` with ``w = x``. Separating ``f = e^{iβφ} u(t)`` in the
+Laplace–Beltrami eigenproblem gives, for every admissible ``β``,
+
+    −(w u′)′ + (β² / w) u = λ w u,     u(0) = (−1)^{χ2} u(L),
+
+where ``β = k + χ1/2`` (``k = 0, 1, 2, …``). The 2-D spectrum of the line bundle ``χ = (χ1, χ2)``
+is the union of the 1-D spectra over all ``β`` (``β = 0`` counted once, ``β > 0`` twice since
+``cos(βφ) u`` and ``sin(βφ) u`` are both eigenfunctions).
+
+The 1-D problems are solved with Lagrange finite elements (P1, P2 or P3) on a uniform mesh of
+``[0, L]``. The end nodes are identified; the antiperiodic condition is imposed, exactly as in the
+paper, by flipping the sign of the basis function of the identified node on the last element.
+
+The module depends on numpy and scipy only.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+__all__ = [
+    "sturm_liouville_matrices",
+    "sturm_liouville_eigenvalues",
+    "surface_of_revolution_eigenvalues",
+    "torus_of_revolution_eigenvalues",
+]
+
+# Below this many unknowns a dense generalized solver is faster and more robust than Lanczos.
+_DENSE_LIMIT = 600
+
+
+def _lagrange_reference(order: int, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Equispaced Lagrange basis on [0, 1] and its derivative, evaluated at ``xi``.
+
+    Parameters
+    ----------
+    order : int
+        Polynomial degree p (nodes at l/p, l = 0..p, in increasing order).
+    xi : numpy.ndarray
+        (q,) evaluation points in [0, 1].
+
+    Returns
+    -------
+    phi, dphi : numpy.ndarray
+        (q, p+1) values and derivatives with respect to ``xi``.
+    """
+    nodes = np.linspace(0.0, 1.0, order + 1)
+    powers = np.arange(order + 1)
+    # Column a of C holds the monomial coefficients of the basis function of node a.
+    coeffs = np.linalg.inv(nodes[:, None] ** powers[None, :])
+    phi = (xi[:, None] ** powers[None, :]) @ coeffs
+    dpow = np.where(powers > 0, powers * xi[:, None] ** np.maximum(powers - 1, 0), 0.0)
+    dphi = dpow @ coeffs
+    return phi, dphi
+
+
+def sturm_liouville_matrices(
+    w: Callable[[np.ndarray], np.ndarray],
+    L: float,
+    beta: float,
+    n_elements: int,
+    antiperiodic: bool = False,
+    order: int = 2,
+) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+    """Assemble stiffness and mass matrices of the periodic 1-D Sturm–Liouville problem.
+
+    Parameters
+    ----------
+    w : callable
+        Vectorized positive weight ``w(t)`` (the profile radius ``x(t)``).
+    L : float
+        Length of the profile curve (period).
+    beta : float
+        Angular frequency β.
+    n_elements : int
+        Number of uniform elements (at least 2).
+    antiperiodic : bool, optional
+        Impose ``u(0) = −u(L)`` instead of ``u(0) = u(L)``.
+    order : {1, 2, 3}, optional
+        Lagrange element degree.
+
+    Returns
+    -------
+    A, B : scipy.sparse.csr_matrix
+        ``A = ∫ w u′v′ + β² ∫ u v / w`` and ``B = ∫ w u v`` on ``n_elements * order`` unknowns.
+    """
+    if order not in (1, 2, 3):
+        raise ValueError(f"order must be 1, 2 or 3, got {order}")
+    if n_elements < 2:
+        raise ValueError("n_elements must be at least 2")
+    n = int(n_elements)
+    p = int(order)
+    h = L / n
+    # order + 3 Gauss points integrate the polynomial part exactly, with margin for w.
+    xq, wq = np.polynomial.legendre.leggauss(p + 3)
+    xq = 0.5 * (xq + 1.0)
+    wq = 0.5 * wq
+    phi, dphi = _lagrange_reference(p, xq)
+
+    t = (np.arange(n)[:, None] + xq[None, :]) * h  # (n, q) quadrature points
+    wt = np.asarray(w(t), dtype=float) * np.ones_like(t)
+    if np.any(wt <= 0):
+        raise ValueError("the weight w must be positive on [0, L]")
+    stiff = np.einsum("eq,q,qa,qb->eab", wt, wq, dphi, dphi) / h
+    stiff += beta**2 * h * np.einsum("eq,q,qa,qb->eab", 1.0 / wt, wq, phi, phi)
+    mass = h * np.einsum("eq,q,qa,qb->eab", wt, wq, phi, phi)
+
+    ndof = n * p
+    glob = np.arange(n)[:, None] * p + np.arange(p + 1)[None, :]
+    sign = np.ones(glob.shape)
+    if antiperiodic:
+        # The node t_n is the node t_0 seen from the last element; its basis function changes sign.
+        sign[glob == ndof] = -1.0
+    glob %= ndof
+    ss = sign[:, :, None] * sign[:, None, :]
+    rows = np.broadcast_to(glob[:, :, None], ss.shape).ravel()
+    cols = np.broadcast_to(glob[:, None, :], ss.shape).ravel()
+    A = sp.csr_matrix(((ss * stiff).ravel(), (rows, cols)), shape=(ndof, ndof))
+    B = sp.csr_matrix(((ss * mass).ravel(), (rows, cols)), shape=(ndof, ndof))
+    return A, B
+
+
+def sturm_liouville_eigenvalues(
+    w: Callable[[np.ndarray], np.ndarray],
+    L: float,
+    beta: float,
+    k: int,
+    n_elements: int,
+    antiperiodic: bool = False,
+    order: int = 2,
+) -> np.ndarray:
+    """Smallest eigenvalues of ``−(w u′)′ + (β²/w) u = λ w u`` with (anti)periodic conditions.
+
+    Parameters
+    ----------
+    w : callable
+        Vectorized positive weight ``w(t)``.
+    L : float
+        Period length.
+    beta : float
+        Angular frequency β.
+    k : int
+        Number of eigenvalues wanted.
+    n_elements : int
+        Number of uniform elements.
+    antiperiodic : bool, optional
+        ``u(0) = −u(L)`` when True, ``u(0) = u(L)`` otherwise.
+    order : {1, 2, 3}, optional
+        Lagrange element degree; the eigenvalue error is O(h^{2 order}).
+
+    Returns
+    -------
+    numpy.ndarray
+        (k,) ascending eigenvalues.
+    """
+    A, B = sturm_liouville_matrices(w, L, beta, n_elements, antiperiodic, order)
+    ndof = A.shape[0]
+    if k < 1 or k > ndof:
+        raise ValueError(f"k must be in [1, {ndof}] for this discretization, got {k}")
+    if ndof <= _DENSE_LIMIT or k >= ndof - 1:
+        vals = scipy.linalg.eigh(
+            A.toarray(), B.toarray(), eigvals_only=True, subset_by_index=[0, k - 1]
+        )
+    else:
+        # A is singular for β = 0 periodic; a negative shift keeps A − σB positive definite.
+        sigma = -0.05 * (2.0 * np.pi / L) ** 2
+        vals = spla.eigsh(A.tocsc(), k=k, M=B.tocsc(), sigma=sigma, which="LM",
+                          return_eigenvectors=False)
+    return np.sort(np.asarray(vals, dtype=float))
+
+
+def surface_of_revolution_eigenvalues(
+    w: Callable[[np.ndarray], np.ndarray],
+    L: float,
+    chi: tuple[int, int],
+    k: int,
+    n_elements: int = 200,
+    order: int = 3,
+) -> np.ndarray:
+    """First ``k`` Laplacian eigenvalues of a line bundle on a closed surface of revolution.
+
+    Parameters
+    ----------
+    w : callable
+        Vectorized profile radius ``x(t)`` (> 0) of the arc-length parametrized profile.
+    L : float
+        Length of the closed profile curve.
+    chi : tuple of int
+        ``(χ1, χ2)``: χ1 = 1 flips the sign along the parallel (the φ loop around the axis),
+        χ2 = 1 along the profile (meridian, t loop).
+    k : int
+        Number of 2-D eigenvalues wanted (with multiplicity).
+    n_elements : int, optional
+        Elements of the 1-D mesh.
+    order : {1, 2, 3}, optional
+        Element degree.
+
+    Returns
+    -------
+    numpy.ndarray
+        (k,) ascending eigenvalues, with multiplicity.
+    """
+    chi1, chi2 = (int(c) for c in chi)
+    if chi1 not in (0, 1) or chi2 not in (0, 1):
+        raise ValueError(f"chi entries must be 0 or 1, got {chi}")
+    collected: list[np.ndarray] = []
+    count = 0
+    j = 0
+    while True:
+        beta = j + 0.5 * chi1
+        vals = sturm_liouville_eigenvalues(w, L, beta, k, n_elements, bool(chi2), order)
+        if count >= k:
+            kth = np.sort(np.concatenate(collected))[k - 1]
+            # The 1-D spectra increase with β (β²/w grows), so no later β can contribute.
+            if vals[0] > kth:
+                break
+        mult = 1 if beta == 0 else 2
+        collected.append(np.repeat(vals, mult))
+        count += mult * len(vals)
+        j += 1
+    return np.sort(np.concatenate(collected))[:k]
+
+
+def torus_of_revolution_eigenvalues(
+    R: float,
+    r: float,
+    chi: tuple[int, int],
+    k: int,
+    n_elements: int = 200,
+    order: int = 3,
+) -> np.ndarray:
+    """First ``k`` bundle Laplacian eigenvalues of the torus of revolution.
+
+    The torus is ``X(u, v) = ((R + r cos v) cos u, (R + r cos v) sin u, r sin v)``; the profile
+    is the circle of radius ``r`` about ``(R, 0)`` parametrized by arc length ``t = r v``,
+    so ``w(t) = R + r cos(t / r)`` and ``L = 2π r``.
+
+    Parameters
+    ----------
+    R, r : float
+        Major and minor radius, ``R > r > 0``.
+    chi : tuple of int
+        ``(χ1, χ2)``: χ1 is the holonomy bit along the parallel (u loop, around the axis),
+        χ2 along the meridian (v loop, around the tube).
+    k : int
+        Number of eigenvalues (with multiplicity).
+    n_elements : int, optional
+        Elements of the 1-D mesh.
+    order : {1, 2, 3}, optional
+        Element degree.
+
+    Returns
+    -------
+    numpy.ndarray
+        (k,) ascending eigenvalues.
+    """
+    if not R > r > 0:
+        raise ValueError("need R > r > 0")
+
+    def weight(t: np.ndarray) -> np.ndarray:
+        return R + r * np.cos(t / r)
+
+    return surface_of_revolution_eigenvalues(weight, 2.0 * np.pi * r, chi, k, n_elements, order)

@@ -1,0 +1,448 @@
+"""Edges, boundary, orientation and the relative tree–cotree generators of H_1(M, ∂M; Z2).
+
+Face adjacency is built from unordered edge keys, never from half-edge orientation, so
+non-orientable surfaces (Möbius strip, Klein bottle) go through the same code.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import (
+    breadth_first_order,
+    connected_components,
+    dijkstra,
+    minimum_spanning_tree,
+)
+
+GENERATOR_METHODS = ("shortest", "bfs")
+
+
+class TopologyError(RuntimeError):
+    """The tree–cotree construction found a count that contradicts the Euler characteristic."""
+
+
+@dataclass(frozen=True)
+class EdgeTopology:
+    """Undirected edges of a triangle mesh and their incidences.
+
+    Attributes
+    ----------
+    edges : (ne, 2) int64
+        Vertex pairs, lower index first.
+    face_edges : (m, 3) int64
+        ``face_edges[f, i]`` is the edge opposite corner ``i`` of face ``f``.
+    edge_faces : (ne, 2) int64
+        The (first two) faces of each edge; ``-1`` in the second column for a boundary edge.
+    edge_corners : (ne, 2) int64
+        The corner opposite the edge in each of ``edge_faces`` (``-1`` where no face).
+    edge_face_count : (ne,) int64
+        Number of faces containing each edge (1 boundary, 2 interior, >2 non-manifold).
+    """
+
+    edges: np.ndarray
+    face_edges: np.ndarray
+    edge_faces: np.ndarray
+    edge_corners: np.ndarray
+    edge_face_count: np.ndarray
+
+    @property
+    def interior(self) -> np.ndarray:
+        """Boolean mask of interior edges (exactly two faces)."""
+        return self.edge_face_count == 2
+
+    @property
+    def boundary(self) -> np.ndarray:
+        """Boolean mask of boundary edges (one face)."""
+        return self.edge_face_count == 1
+
+
+def edge_topology(F: np.ndarray) -> EdgeTopology:
+    """Undirected edges of ``F`` with face and corner incidences (vectorized).
+
+    Parameters
+    ----------
+    F : (m, 3) int array
+
+    Returns
+    -------
+    EdgeTopology
+    """
+    F = np.asarray(F, dtype=np.int64)
+    m = len(F)
+    a = F[:, [1, 2, 0]].ravel()
+    b = F[:, [2, 0, 1]].ravel()
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    n = int(F.max()) + 1
+    keys = lo * n + hi
+    uniq, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
+    edges = np.column_stack([uniq // n, uniq % n])
+    face_edges = inverse.reshape(m, 3)
+    order = np.argsort(inverse, kind="stable")
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    first = order[starts]
+    second = np.where(counts >= 2, order[np.minimum(starts + 1, len(order) - 1)], -1)
+    edge_faces = np.column_stack([first // 3, np.where(second >= 0, second // 3, -1)])
+    edge_corners = np.column_stack([first % 3, np.where(second >= 0, second % 3, -1)])
+    return EdgeTopology(edges, face_edges, edge_faces, edge_corners, counts.astype(np.int64))
+
+
+def boundary_loops(topo: EdgeTopology, n_vertices: int) -> np.ndarray:
+    """Label of the boundary loop of every vertex, ``-1`` for interior vertices.
+
+    Loops are numbered in the order of their smallest vertex index (the order used for
+    per-loop boundary conditions).
+    """
+    be = topo.edges[topo.boundary]
+    labels = np.full(n_vertices, -1, dtype=np.int64)
+    if len(be) == 0:
+        return labels
+    G = sp.coo_matrix((np.ones(len(be)), (be[:, 0], be[:, 1])), shape=(n_vertices,) * 2)
+    _, comp = connected_components(G, directed=False)
+    on = np.zeros(n_vertices, dtype=bool)
+    on[be.ravel()] = True
+    # connected_components numbers components by their smallest node, so relabelling the
+    # boundary ones in increasing order keeps "order of smallest vertex"
+    _, labels[on] = np.unique(comp[on], return_inverse=True)
+    return labels
+
+
+def orientation(F: np.ndarray, topo: EdgeTopology) -> tuple[bool, np.ndarray | None]:
+    """Whether the surface is orientable, and which faces to flip to orient it consistently.
+
+    Works on the orientation double cover: two copies of every face, glued across each interior
+    edge so that a path changes sheet exactly when it crosses an edge traversed in the same
+    direction by both faces. The surface is orientable iff no face meets its own twin.
+
+    Returns
+    -------
+    orientable : bool
+    flip : (m,) bool array or None
+        Faces whose winding must be reversed (relative to face 0 of each component);
+        ``None`` if not orientable.
+    """
+    m = len(F)
+    e = np.flatnonzero(topo.interior)
+    f0, f1 = topo.edge_faces[e, 0], topo.edge_faces[e, 1]
+    c0, c1 = topo.edge_corners[e, 0], topo.edge_corners[e, 1]
+    # the corner after the opposite corner is the start of the directed edge in that face
+    d0 = F[f0, (c0 + 1) % 3] == topo.edges[e, 0]
+    d1 = F[f1, (c1 + 1) % 3] == topo.edges[e, 0]
+    same = d0 == d1
+    rows = np.concatenate([f0, f0 + m])
+    cols = np.concatenate([np.where(same, f1 + m, f1), np.where(same, f1, f1 + m)])
+    G = sp.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(2 * m, 2 * m))
+    _, lab = connected_components(G, directed=False)
+    if np.any(lab[:m] == lab[m:]):
+        return False, None
+    # within each component, faces on the sheet of the component's first face keep their winding
+    _, comp = connected_components(
+        sp.coo_matrix((np.ones(len(e)), (f0, f1)), shape=(m, m)), directed=False
+    )
+    first_face = np.full(comp.max() + 1, m)
+    np.minimum.at(first_face, comp, np.arange(m))
+    ref = lab[first_face[comp]]
+    return True, lab[:m] != ref
+
+
+@dataclass(frozen=True)
+class Generator:
+    """One generator of H_1(M, ∂M; Z2).
+
+    Attributes
+    ----------
+    index : int
+    kind : str
+        ``"loop"`` (closed) or ``"path"`` (both ends on the boundary).
+    vertices : (p,) int64
+        Vertex sequence; for a loop the first vertex is not repeated at the end.
+    edges : (q,) int64
+        Indices (into ``EdgeTopology.edges``) of the edges it runs along.
+    """
+
+    index: int
+    kind: str
+    vertices: np.ndarray
+    edges: np.ndarray
+
+    def as_dict(self) -> dict:
+        """JSON form (DESIGN.md §6)."""
+        return {"index": self.index, "kind": self.kind, "vertices": self.vertices.tolist()}
+
+
+@dataclass(frozen=True)
+class Generators:
+    """A tree–cotree basis of H_1(M, ∂M; Z2) and its dual basis.
+
+    Attributes
+    ----------
+    generators : tuple of Generator
+    edge_sets : (beta, ne) sparse int8 matrix
+        Row i is the edge indicator of generator i.
+    dual_cycles : (ne, beta) sparse int8 matrix
+        Column j is the indicator of the edges crossed by the closed dual loop through the
+        cotree closed by leftover edge j. Generator i crosses dual loop j iff i == j, so the
+        class of any relative Z2 cycle C is ``C @ dual_cycles % 2``.
+    method : str
+    root : int
+        Base vertex for a closed surface, ``-1`` when the boundary is the root.
+    """
+
+    generators: tuple[Generator, ...]
+    edge_sets: sp.csr_matrix
+    dual_cycles: sp.csc_matrix
+    method: str
+    root: int
+
+    @property
+    def beta(self) -> int:
+        return len(self.generators)
+
+
+def _dedupe_pairs(u: np.ndarray, w: np.ndarray, weight: np.ndarray, n: int):
+    """Keep one edge (smallest weight) per unordered node pair: sparse builders sum duplicates."""
+    lo, hi = np.minimum(u, w), np.maximum(u, w)
+    key = lo * n + hi
+    order = np.lexsort((weight, key))
+    _, first = np.unique(key[order], return_index=True)
+    keep = order[first]
+    return keep, key[keep]
+
+
+def tree_cotree(
+    F: np.ndarray,
+    L: np.ndarray,
+    topo: EdgeTopology | None = None,
+    method: str = "shortest",
+    root: int | None = None,
+) -> Generators:
+    """Relative tree–cotree generators (Erickson–Whittlesey).
+
+    All boundary vertices are contracted into one root (a closed surface uses ``root``, default
+    vertex 0). Primal tree T: shortest-path tree by edge length (``"shortest"``) or breadth-first
+    tree (``"bfs"``) from the root over interior edges. Dual tree T*: over faces adjacent across
+    interior edges not in T, a maximum spanning tree with the weight of an edge = the length of
+    the cycle it closes in T (``"shortest"``), or a breadth-first tree (``"bfs"``). Each of the
+    ``beta`` leftover edges closes one loop, or one boundary-to-boundary path, in T.
+
+    Parameters
+    ----------
+    F : (m, 3) int array
+    L : (m, 3) float array
+        Edge lengths, ``L[f, i]`` opposite corner ``i``.
+    topo : EdgeTopology, optional
+    method : {"shortest", "bfs"}
+    root : int, optional
+        Base vertex of a closed surface.
+
+    Returns
+    -------
+    Generators
+    """
+    if method not in GENERATOR_METHODS:
+        raise ValueError(f"unknown generator method {method!r}; choose from {GENERATOR_METHODS}")
+    if topo is None:
+        topo = edge_topology(F)
+    nv = int(F.max()) + 1
+    ne, m = len(topo.edges), len(F)
+    elen = np.zeros(ne)
+    elen[topo.face_edges.ravel()] = L.ravel()
+    on_boundary = np.zeros(nv, dtype=bool)
+    on_boundary[topo.edges[topo.boundary].ravel()] = True
+    has_boundary = bool(on_boundary.any())
+    if has_boundary:
+        root_node = nv
+        if root is not None:
+            raise ValueError("root applies to closed surfaces only: the boundary is the root")
+    else:
+        root_node = 0 if root is None else int(root)
+        if not 0 <= root_node < nv:
+            raise ValueError(f"root {root_node} out of range for {nv} vertices")
+    node = np.where(on_boundary, root_node, np.arange(nv))
+    n_nodes = nv + 1
+
+    interior = np.flatnonzero(topo.interior)
+    u, w = node[topo.edges[interior, 0]], node[topo.edges[interior, 1]]
+    proper = u != w  # edges with both ends on the boundary are root self-loops
+    cand = interior[proper]
+    keep, key = _dedupe_pairs(u[proper], w[proper], elen[cand], n_nodes)
+    pe = cand[keep]
+    pu, pw = node[topo.edges[pe, 0]], node[topo.edges[pe, 1]]
+    if method == "shortest":
+        G = sp.coo_matrix((elen[pe], (pu, pw)), shape=(n_nodes,) * 2).tocsr()
+        dist, pred = dijkstra(G, directed=False, indices=root_node, return_predecessors=True)
+    else:
+        G = sp.coo_matrix((np.ones(len(pe)), (pu, pw)), shape=(n_nodes,) * 2).tocsr()
+        _, pred = breadth_first_order(G, root_node, directed=False, return_predecessors=True)
+        dist = None
+    children = np.flatnonzero(pred >= 0)
+    ck = np.minimum(children, pred[children]) * n_nodes + np.maximum(children, pred[children])
+    tree_edges_of_node = np.full(n_nodes, -1, dtype=np.int64)
+    tree_edges_of_node[children] = pe[np.searchsorted(key, ck)]
+    in_tree = np.zeros(ne, dtype=bool)
+    in_tree[tree_edges_of_node[children]] = True
+
+    dual = interior[~in_tree[interior]]
+    df0, df1 = topo.edge_faces[dual, 0], topo.edge_faces[dual, 1]
+    if method == "shortest":
+        dist = np.where(np.isfinite(dist), dist, 0.0)
+        a, b = node[topo.edges[dual, 0]], node[topo.edges[dual, 1]]
+        weight = dist[a] + dist[b] + elen[dual]
+        # maximum spanning tree as a minimum one on positive reversed weights (zeros are
+        # "no edge" to scipy)
+        cost = weight.max() + 1.0 - weight if len(weight) else weight
+    else:
+        cost = np.ones(len(dual))
+    dkeep, dkey = _dedupe_pairs(df0, df1, cost, m)
+    de = dual[dkeep]
+    d0, d1 = topo.edge_faces[de, 0], topo.edge_faces[de, 1]
+    D = sp.coo_matrix((cost[dkeep], (d0, d1)), shape=(m, m)).tocsr()
+    if method == "shortest":
+        Tst = minimum_spanning_tree(D).tocoo()
+        tk = np.minimum(Tst.row, Tst.col) * m + np.maximum(Tst.row, Tst.col)
+        cotree = de[np.searchsorted(dkey, tk)]
+    else:
+        _, dpred = breadth_first_order(D, 0, directed=False, return_predecessors=True)
+        kids = np.flatnonzero(dpred >= 0)
+        tk = np.minimum(kids, dpred[kids]) * m + np.maximum(kids, dpred[kids])
+        cotree = de[np.searchsorted(dkey, tk)]
+    in_cotree = np.zeros(ne, dtype=bool)
+    in_cotree[cotree] = True
+    leftover = interior[~in_tree[interior] & ~in_cotree[interior]]
+
+    chi_euler = nv - ne + m
+    beta_expected = (1 - chi_euler) if has_boundary else (2 - chi_euler)
+    if len(leftover) != beta_expected or len(cotree) != m - 1:
+        raise TopologyError(
+            f"tree-cotree found {len(leftover)} generators (expected {beta_expected}) and a "
+            f"dual tree of {len(cotree)} edges (expected {m - 1}); is the mesh connected?"
+        )
+
+    # dual tree as parent pointers over faces, for the dual loops
+    Tc = sp.coo_matrix(
+        (np.ones(len(cotree)), (topo.edge_faces[cotree, 0], topo.edge_faces[cotree, 1])),
+        shape=(m, m),
+    ).tocsr()
+    _, fpred = breadth_first_order(Tc, 0, directed=False, return_predecessors=True)
+    fk_kids = np.flatnonzero(fpred >= 0)
+    ck2 = np.minimum(fk_kids, fpred[fk_kids]) * m + np.maximum(fk_kids, fpred[fk_kids])
+    ckeys = np.minimum(topo.edge_faces[cotree, 0], topo.edge_faces[cotree, 1]) * m + np.maximum(
+        topo.edge_faces[cotree, 0], topo.edge_faces[cotree, 1]
+    )
+    corder = np.argsort(ckeys)
+    face_parent_edge = np.full(m, -1, dtype=np.int64)
+    face_parent_edge[fk_kids] = cotree[corder[np.searchsorted(ckeys[corder], ck2)]]
+
+    gens, rows_g, cols_g, rows_d, cols_d = [], [], [], [], []
+    for j, e in enumerate(leftover):
+        a, b = topo.edges[e]
+        pa_v, pa_e = _walk_to_root(a, node, pred, tree_edges_of_node, topo, root_node)
+        pb_v, pb_e = _walk_to_root(b, node, pred, tree_edges_of_node, topo, root_node)
+        # drop the common part above the lowest common ancestor
+        common = 0
+        while (
+            common < min(len(pa_e), len(pb_e))
+            and pa_e[len(pa_e) - 1 - common] == pb_e[len(pb_e) - 1 - common]
+        ):
+            common += 1
+        pa_e, pb_e = pa_e[: len(pa_e) - common], pb_e[: len(pb_e) - common]
+        pa_v, pb_v = pa_v[: len(pa_v) - common], pb_v[: len(pb_v) - common]
+        if pa_v[-1] == pb_v[-1] and not on_boundary[pa_v[-1]]:
+            kind, verts = "loop", pa_v[::-1] + pb_v[:-1]
+        else:  # both halves end on the boundary: a relative cycle
+            kind, verts = "path", pa_v[::-1] + pb_v
+        edges_j = np.array(pa_e + pb_e + [int(e)], dtype=np.int64)
+        gens.append(Generator(j, kind, np.array(verts, dtype=np.int64), edges_j))
+        rows_g.append(np.full(len(edges_j), j))
+        cols_g.append(edges_j)
+        dual_e = _dual_loop(topo.edge_faces[e], fpred, face_parent_edge) + [int(e)]
+        rows_d.append(np.array(dual_e, dtype=np.int64))
+        cols_d.append(np.full(len(dual_e), j))
+    beta = len(gens)
+    cat = (lambda xs: np.concatenate(xs)) if beta else (lambda xs: np.zeros(0, np.int64))
+    edge_sets = sp.coo_matrix(
+        (np.ones(sum(map(len, cols_g)), np.int8), (cat(rows_g), cat(cols_g))), shape=(beta, ne)
+    ).tocsr()
+    dual_cycles = sp.coo_matrix(
+        (np.ones(sum(map(len, rows_d)), np.int8), (cat(rows_d), cat(cols_d))), shape=(ne, beta)
+    ).tocsc()
+    return Generators(
+        tuple(gens), edge_sets, dual_cycles, method, -1 if has_boundary else root_node
+    )
+
+
+def _walk_to_root(v, node, pred, tree_edge, topo, root_node):
+    """Vertices and tree edges from vertex ``v`` up to the root (a boundary vertex or the base)."""
+    verts, edges = [int(v)], []
+    cur = int(v)
+    while node[cur] != root_node:
+        e = int(tree_edge[node[cur]])
+        a, b = topo.edges[e]
+        cur = int(b if a == cur else a)
+        verts.append(cur)
+        edges.append(e)
+    return verts, edges
+
+
+def _dual_loop(faces, fpred, face_parent_edge):
+    """Cotree edges on the dual-tree path between the two faces of a leftover edge."""
+    up = []
+    seen = {}
+    f = int(faces[0])
+    while f >= 0:
+        seen[f] = len(up)
+        up.append(f)
+        f = int(fpred[f])
+    path_b = []
+    g = int(faces[1])
+    while g not in seen:
+        path_b.append(int(face_parent_edge[g]))
+        g = int(fpred[g])
+    path_a = [int(face_parent_edge[x]) for x in up[: seen[g]]]
+    return path_a + path_b
+
+
+def parse_chi(chi: str, beta: int) -> np.ndarray:
+    """Bit vector of a χ string ('0'/'1' of length beta; character i for generator i)."""
+    if len(chi) != beta or any(c not in "01" for c in chi):
+        raise ValueError(
+            f"bundle {chi!r}: expected a string of {beta} characters '0'/'1' "
+            f"(one per generator; this mesh has beta = {beta})"
+        )
+    return np.array([c == "1" for c in chi], dtype=np.int8)
+
+
+def format_chi(bits) -> str:
+    """χ string of a bit vector."""
+    return "".join("1" if int(b) % 2 else "0" for b in bits)
+
+
+def transition_set(gens: Generators, chi: str | np.ndarray) -> np.ndarray:
+    """Edges where a section of bundle χ changes sign: the XOR of the active generators' edges.
+
+    Returns
+    -------
+    (ne,) bool array
+    """
+    bits = parse_chi(chi, gens.beta) if isinstance(chi, str) else np.asarray(chi, np.int8)
+    if gens.beta == 0:
+        return np.zeros(gens.edge_sets.shape[1], dtype=bool)
+    return (np.asarray(gens.edge_sets.T @ bits.astype(np.int64)).ravel() % 2).astype(bool)
+
+
+def homology_class(gens: Generators, chain: np.ndarray) -> np.ndarray:
+    """Class of a relative Z2 1-cycle (edge indicator) in the basis of ``gens``.
+
+    Computed from mod-2 intersection numbers with the dual loops.
+    """
+    chain = np.asarray(chain).astype(np.int64)
+    if gens.beta == 0:
+        return np.zeros(0, dtype=np.int8)
+    return (np.asarray(gens.dual_cycles.T @ chain).ravel() % 2).astype(np.int8)
+
+
+def all_chis(beta: int) -> list[str]:
+    """All 2**beta χ strings, trivial first, in binary counting order of generator 0 first."""
+    return [format_chi([(c >> i) & 1 for i in range(beta)]) for c in range(2**beta)]
