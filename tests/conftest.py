@@ -9,7 +9,12 @@ import pytest
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-MESHES = Path(__file__).resolve().parents[2] / "shared" / "data" / "meshes"
+# ../shared next to the checkout, or wherever BUNDLEDNA_MESHES points
+MESHES = Path(
+    os.environ.get(
+        "BUNDLEDNA_MESHES", Path(__file__).resolve().parents[2] / "shared" / "data" / "meshes"
+    )
+)
 
 
 @pytest.fixture(scope="session")
