@@ -277,6 +277,8 @@ def tree_cotree(
         G = sp.coo_matrix((np.ones(len(pe)), (pu, pw)), shape=(n_nodes,) * 2).tocsr()
         _, pred = breadth_first_order(G, root_node, directed=False, return_predecessors=True)
         dist = None
+    # csgraph hands back int32 indices: widen before forming pair keys (n² overflows int32)
+    pred = pred.astype(np.int64)
     children = np.flatnonzero(pred >= 0)
     ck = np.minimum(children, pred[children]) * n_nodes + np.maximum(children, pred[children])
     tree_edges_of_node = np.full(n_nodes, -1, dtype=np.int64)
@@ -301,10 +303,12 @@ def tree_cotree(
     D = sp.coo_matrix((cost[dkeep], (d0, d1)), shape=(m, m)).tocsr()
     if method == "shortest":
         Tst = minimum_spanning_tree(D).tocoo()
-        tk = np.minimum(Tst.row, Tst.col) * m + np.maximum(Tst.row, Tst.col)
+        r, c = Tst.row.astype(np.int64), Tst.col.astype(np.int64)
+        tk = np.minimum(r, c) * m + np.maximum(r, c)
         cotree = de[np.searchsorted(dkey, tk)]
     else:
         _, dpred = breadth_first_order(D, 0, directed=False, return_predecessors=True)
+        dpred = dpred.astype(np.int64)
         kids = np.flatnonzero(dpred >= 0)
         tk = np.minimum(kids, dpred[kids]) * m + np.maximum(kids, dpred[kids])
         cotree = de[np.searchsorted(dkey, tk)]
@@ -326,6 +330,7 @@ def tree_cotree(
         shape=(m, m),
     ).tocsr()
     _, fpred = breadth_first_order(Tc, 0, directed=False, return_predecessors=True)
+    fpred = fpred.astype(np.int64)
     fk_kids = np.flatnonzero(fpred >= 0)
     ck2 = np.minimum(fk_kids, fpred[fk_kids]) * m + np.maximum(fk_kids, fpred[fk_kids])
     ckeys = np.minimum(topo.edge_faces[cotree, 0], topo.edge_faces[cotree, 1]) * m + np.maximum(

@@ -99,3 +99,11 @@ def test_parse_chi_errors():
         parse_chi("101", 2)
     with pytest.raises(ValueError):
         parse_chi("2x", 2)
+
+
+@pytest.mark.parametrize("method", ["shortest", "bfs"])
+def test_large_mesh_index_keys_do_not_overflow(method):
+    # more than 46341 vertices and faces: node-pair keys exceed int32 (csgraph returns int32)
+    V, F = torus_of_revolution(1.0, 0.4, 320, 150)
+    gens = tree_cotree(F, edge_lengths(V, F), method=method)
+    assert gens.beta == 2
