@@ -1,0 +1,42 @@
+"""``bundledna evaluate INDEX``: leave-one-out retrieval measures of an index (issue 5)."""
+
+from __future__ import annotations
+
+import sys
+
+from ..output import write_json
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "evaluate",
+        help="leave-one-out retrieval evaluation of an index (NN, FT, ST, E, DCG, mAP)",
+        description="Query every labelled shape of the index against all others and report "
+        "the Princeton Shape Benchmark measures, overall and per class.",
+    )
+    p.add_argument("index", metavar="INDEX", help="index folder")
+    p.add_argument("--descriptor", choices=("trivial", "multi", "ranked"), default=None,
+                   help="stored descriptor to evaluate (default: the index's own)")
+    p.add_argument("--metric", choices=("euclidean", "log"), default="euclidean",
+                   help="distance on the values or on their logarithms (default euclidean)")
+    p.add_argument("--json", metavar="OUT", default="-",
+                   help="output file, '-' for stdout (default)")
+    p.add_argument("--plot", metavar="PR.png", default=None,
+                   help="write the precision-recall curve as a PNG")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from retrieval.evaluate import METRIC_NAMES, evaluate_index, plot_precision_recall
+    from retrieval.search import ShapeIndex
+
+    index = ShapeIndex.load(args.index, descriptor=args.descriptor, metric=args.metric)
+    ev = evaluate_index(index)
+    doc = ev.as_dict(str(args.index), index.describe())
+    write_json(doc, args.json)
+    if args.plot:
+        plot_precision_recall(ev, args.plot, title=f"{args.index} [{index.descriptor_}]")
+    m = ev.metrics
+    print(f"{ev.shapes} shapes, {ev.classes} classes, {ev.queries} queries: "
+          + "  ".join(f"{k} {m[k]:.3f}" for k in METRIC_NAMES), file=sys.stderr)
+    return 0

@@ -1,0 +1,47 @@
+"""``bundledna query INDEX MESH``: nearest neighbours of a mesh in an index (issue 5)."""
+
+from __future__ import annotations
+
+import sys
+
+from ..output import write_json
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "query",
+        help="rank the shapes of an index by similarity to a mesh",
+        description="Compute the descriptor of MESH with the index's own parameters and print "
+        "its nearest neighbours. Shapes with the query's beta rank first; shapes of another "
+        "beta follow, ranked by their trivial (classic Shape-DNA) block.",
+    )
+    p.add_argument("index", metavar="INDEX", help="index folder (bundledna index --out)")
+    p.add_argument("mesh", metavar="MESH", help="query mesh file")
+    p.add_argument("--top", type=int, default=10, help="number of results (default 10)")
+    p.add_argument("--descriptor", choices=("trivial", "multi", "ranked"), default=None,
+                   help="stored descriptor to search (default: the index's own)")
+    p.add_argument("--metric", choices=("euclidean", "log"), default="euclidean",
+                   help="distance on the values or on their logarithms (default euclidean)")
+    p.add_argument("--json", metavar="OUT", default=None,
+                   help="write the results as JSON to OUT ('-' for stdout)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from retrieval.search import ShapeIndex
+
+    if args.top < 1:
+        raise ValueError(f"--top must be positive, got {args.top}")
+    index = ShapeIndex.load(args.index, descriptor=args.descriptor, metric=args.metric)
+    doc = index.query_document(args.mesh, args.top)
+    beta = doc["descriptor"]["beta"]
+    lines = [f"query {args.mesh} (beta {beta}) in {args.index} [{index.descriptor_}]",
+             f"{'rank':>4}  {'distance':>12}  {'beta':>4}  {'label':<12}  id"]
+    for r in doc["results"]:
+        mark = "" if r["same_beta"] else "  (other beta)"
+        lines.append(f"{r['rank']:>4}  {r['distance']:>12.6g}  {r['beta']:>4}  "
+                     f"{str(r['label']):<12}  {r['id']}{mark}")
+    print("\n".join(lines), file=sys.stderr)
+    if args.json:
+        write_json(doc, args.json)
+    return 0

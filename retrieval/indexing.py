@@ -1,0 +1,345 @@
+"""Building an index: per-shape spectra and descriptors, cached, flushed in batches, parallel.
+
+:func:`compute_shape` does the work for one mesh file and never raises (a failure comes back as
+a record); :func:`build_index` runs it over a dataset serially, in local processes (joblib,
+``jobs > 1``) or on a Dask cluster (``scheduler``), and keeps the index folder consistent:
+
+- a shape whose file content (SHA-256) is already in the index, with the same
+  :class:`~retrieval.store.IndexParams`, is not recomputed; renamed or moved files keep their
+  rows (path, id and label are refreshed); rows of files no longer in the dataset are dropped;
+- a file recorded in ``failures`` with the same content is not retried unless
+  ``retry_failed=True``;
+- results are written every ``batch_size`` completed shapes (or ``flush_seconds``), each table
+  atomically, so an interrupted run loses at most the unflushed batch and the next run resumes;
+- a lock file keeps a second indexer off the same folder.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .dataset import load_dataset
+from .store import IndexParams, IndexStore, IndexStoreError, empty_table
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class IndexSummary:
+    """What a :func:`build_index` run did.
+
+    Attributes
+    ----------
+    folder : str
+    total : int
+        Meshes in the dataset.
+    computed : int
+        Shapes computed in this run (successes and new failures).
+    cached : int
+        Shapes (and known failures) taken from the existing index.
+    indexed : int
+        Rows in the shapes table at the end.
+    failed : int
+        Rows in the failures table at the end.
+    removed : int
+        Rows dropped because their file left the dataset.
+    seconds : float
+    failures : tuple of (id, error)
+    """
+
+    folder: str
+    total: int
+    computed: int
+    cached: int
+    indexed: int
+    failed: int
+    removed: int
+    seconds: float
+    failures: tuple[tuple[str, str], ...] = field(default_factory=tuple)
+
+    def as_dict(self) -> dict:
+        return {
+            "index": self.folder, "total": self.total, "computed": self.computed,
+            "cached": self.cached, "indexed": self.indexed, "failed": self.failed,
+            "removed": self.removed, "seconds": self.seconds,
+            "failures": [{"id": i, "error": e} for i, e in self.failures],
+        }
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join((str(exc).strip() or type(exc).__name__).split())
+    return f"{type(exc).__name__}: {text}"
+
+
+def compute_shape(key: str, path: str, params: dict) -> dict:
+    """Spectra and descriptors of one mesh file; never raises.
+
+    Parameters
+    ----------
+    key : str
+        Returned unchanged (the caller's id of the task).
+    path : str
+        Mesh file.
+    params : dict
+        :meth:`IndexParams.as_dict` (a plain dict, so the task travels cheaply to workers).
+
+    Returns
+    -------
+    dict
+        ``{"key", "ok": True, "row": {...shape columns...}, "spectra": {chi: (k+1,) array}}`` or
+        ``{"key", "ok": False, "error": "Type: message"}``.
+    """
+    from threadpoolctl import threadpool_limits
+
+    from descriptors.shape_dna import required_k, shape_dna
+    from descriptors.spectra import load_mesh, prepare, solve_bundles
+
+    p = IndexParams.from_dict(params)
+    t0 = time.perf_counter()
+    try:
+        # one BLAS thread per worker: with several processes on few cores, more threads only
+        # oversubscribe them (FACTS.md: ARPACK 3-10x slower)
+        with threadpool_limits(1):
+            V, F = load_mesh(path, largest_component=p.largest_component)
+            problem = prepare(V, F, order=p.order, generators=p.generators, bc=p.bc,
+                              largest_component=p.largest_component)
+            beta = problem.beta
+            capped = p.descriptor == "multi" and beta > p.max_beta
+            multi = p.descriptor == "multi" and not capped
+            spectra = solve_bundles(problem, required_k(p.k), "all" if multi else "trivial",
+                                    max_beta=max(p.max_beta, beta if multi else 0))
+            opts = dict(k=p.k, normalization=p.normalization, reweight=p.reweight)
+            trivial = shape_dna(spectra, form="trivial", **opts).values
+            ranked = shape_dna(spectra, form="ranked", **opts).values if multi else None
+            main = shape_dna(spectra, form="pooled", **opts).values if multi else trivial
+        info = problem.info
+        note = None
+        if capped:
+            note = (f"beta {beta} > max_beta {p.max_beta}: 2^{beta} bundles not computed, "
+                    "trivial descriptor only")
+        row = {
+            "beta": int(beta), "genus": info.genus, "boundary_loops": int(info.boundary_loops),
+            "area": float(info.area), "vertices": int(info.vertices), "faces": int(info.faces),
+            "bundles": len(spectra.bundles), "form": "pooled" if multi else "trivial",
+            "note": note, "descriptor": main, "descriptor_trivial": trivial,
+            "descriptor_ranked": ranked, "seconds": time.perf_counter() - t0,
+        }
+        return {"key": key, "ok": True, "row": row,
+                "spectra": {b.chi: np.asarray(b.eigenvalues) for b in spectra.bundles}}
+    except Exception as exc:  # one bad mesh must not stop the run: it becomes a failure record
+        return {"key": key, "ok": False, "error": _one_line(exc)}
+
+
+def _serial(tasks: list[tuple[str, str]], params: dict) -> Iterator[dict]:
+    for key, path in tasks:
+        yield compute_shape(key, path, params)
+
+
+def _joblib(tasks: list[tuple[str, str]], params: dict, jobs: int) -> Iterator[dict]:
+    from joblib import Parallel, delayed, parallel_config
+
+    # inner_max_num_threads sets OPENBLAS/OMP/MKL_NUM_THREADS=1 in each loky worker
+    with parallel_config(backend="loky", inner_max_num_threads=1):
+        run = Parallel(n_jobs=jobs, return_as="generator_unordered")
+        yield from run(delayed(compute_shape)(k, p, params) for k, p in tasks)
+
+
+def _dask(tasks: list[tuple[str, str]], params: dict, scheduler) -> Iterator[dict]:
+    from distributed import Client, as_completed
+
+    client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+    try:
+        keys = [k for k, _ in tasks]
+        paths = [p for _, p in tasks]
+        futures = client.map(compute_shape, keys, paths, [params] * len(tasks), pure=False)
+        try:
+            for fut in as_completed(futures):
+                yield fut.result()
+        finally:
+            client.cancel(futures)
+    finally:
+        if client is not scheduler:
+            client.close()
+
+
+def _results(tasks, params: dict, jobs: int, scheduler) -> Iterable[dict]:
+    if not tasks:
+        return iter(())
+    if scheduler is not None:
+        return _dask(tasks, params, scheduler)
+    if jobs != 1:
+        return _joblib(tasks, params, jobs)
+    return _serial(tasks, params)
+
+
+def _sync_with_dataset(ds, shapes, spectra, failures, retry_failed):
+    """Rows of the existing index that still belong to the dataset, and the shapes to compute.
+
+    Matching is by content hash, so a renamed or relabelled file keeps its computed row.
+    """
+    by_hash = shapes.drop_duplicates("sha256").set_index("sha256")
+    failed_by_hash = failures.drop_duplicates("sha256").set_index("sha256")
+    spectra_by_id = dict(tuple(spectra.groupby("shape", sort=False)))
+    keep_rows, keep_spectra, keep_fail, todo = [], [], [], []
+    for rec in ds.itertuples(index=False):
+        if rec.sha256 in by_hash.index:
+            old = by_hash.loc[rec.sha256]
+            row = old.to_dict()
+            row.update(id=rec.id, path=rec.path, label=rec.label, sha256=rec.sha256)
+            keep_rows.append(row)
+            spec = spectra_by_id.get(old["id"])
+            if spec is not None:
+                keep_spectra.append(spec.assign(shape=rec.id))
+        elif rec.sha256 in failed_by_hash.index and not retry_failed:
+            keep_fail.append({"id": rec.id, "path": rec.path, "sha256": rec.sha256,
+                              "error": failed_by_hash.loc[rec.sha256, "error"]})
+        else:
+            todo.append(rec)
+    shapes2 = pd.DataFrame(keep_rows) if keep_rows else empty_table("shapes")
+    spectra2 = (pd.concat(keep_spectra, ignore_index=True) if keep_spectra
+                else empty_table("spectra"))
+    fail2 = pd.DataFrame(keep_fail) if keep_fail else empty_table("failures")
+    return shapes2, spectra2, fail2, todo
+
+
+def _spectra_rows(shape_id: str, spectra: dict) -> pd.DataFrame:
+    chis, idx, vals = [], [], []
+    for chi, lam in spectra.items():
+        chis += [chi] * len(lam)
+        idx.append(np.arange(len(lam), dtype=np.int32))
+        vals.append(np.asarray(lam, dtype=np.float64))
+    return pd.DataFrame({"shape": shape_id, "chi": chis, "i": np.concatenate(idx),
+                         "eigenvalue": np.concatenate(vals)})
+
+
+def build_index(
+    dataset: str | os.PathLike,
+    out: str | os.PathLike,
+    params: IndexParams | None = None,
+    jobs: int = 1,
+    scheduler=None,
+    batch_size: int = 8,
+    flush_seconds: float = 30.0,
+    retry_failed: bool = False,
+    progress: Callable[[int, int, dict], None] | None = None,
+) -> IndexSummary:
+    """Index every mesh of a dataset (see the module docstring for caching and resume).
+
+    Parameters
+    ----------
+    dataset : path-like
+        Folder tree or CSV manifest (:func:`retrieval.dataset.load_dataset`).
+    out : path-like
+        Index folder (created if needed).
+    params : IndexParams, optional
+        Must equal the parameters of an existing index in ``out``.
+    jobs : int
+        Local worker processes (joblib/loky); ``-1`` = all cores.
+    scheduler : str or distributed.Client, optional
+        Address of a Dask scheduler (``tcp://host:8786``) or a client; overrides ``jobs``.
+        Workers must see the mesh files at the same paths.
+    batch_size : int
+        Completed shapes between two flushes to disk.
+    flush_seconds : float
+        Also flush when this long has passed since the last flush.
+    retry_failed : bool
+        Recompute files recorded as failures.
+    progress : callable, optional
+        ``progress(done, total, result)`` after each computed shape.
+
+    Returns
+    -------
+    IndexSummary
+
+    Raises
+    ------
+    IndexLockedError
+        Another indexer holds the folder.
+    IndexStoreError
+        ``out`` holds an index made with other parameters.
+    """
+    params = params or IndexParams()
+    if jobs == 0 or jobs < -1:
+        raise ValueError(f"jobs must be a positive number or -1, got {jobs}")
+    if batch_size < 1:
+        raise ValueError(f"batch_size must be positive, got {batch_size}")
+    t0 = time.perf_counter()
+    ds = load_dataset(dataset)
+    store = IndexStore(out)
+    with store.lock():
+        if store.exists():
+            old = store.params()
+            if old != params:
+                diff = [f"{k} {v!r} (index) vs {params.as_dict()[k]!r}"
+                        for k, v in old.as_dict().items() if params.as_dict()[k] != v]
+                raise IndexStoreError(
+                    f"{out} was built with other parameters ({'; '.join(diff)}); "
+                    "use another --out folder"
+                )
+            shapes, spectra, failures = store.read()
+        else:
+            shapes, spectra, failures = (empty_table(n) for n in ("shapes", "spectra", "failures"))
+        n_before = len(shapes) + len(failures)
+        shapes, spectra, failures, todo = _sync_with_dataset(ds, shapes, spectra, failures,
+                                                             retry_failed)
+        cached = len(shapes) + len(failures)
+        removed = n_before - cached
+        dataset_label = str(Path(dataset).resolve())
+
+        def flush(new_rows, new_spectra, new_fail):
+            nonlocal shapes, spectra, failures
+            if new_rows:
+                shapes = pd.concat([shapes, pd.DataFrame(new_rows)], ignore_index=True)
+            if new_spectra:
+                spectra = pd.concat([spectra, *new_spectra], ignore_index=True)
+            if new_fail:
+                failures = pd.concat([failures, pd.DataFrame(new_fail)], ignore_index=True)
+            # sorted by id so that serial, joblib and Dask runs write identical tables
+            shapes = shapes.sort_values("id", kind="stable").reset_index(drop=True)
+            spectra = spectra.sort_values(["shape", "chi", "i"], kind="stable").reset_index(
+                drop=True)
+            failures = failures.sort_values("id", kind="stable").reset_index(drop=True)
+            store.write(shapes, spectra, failures)
+            store.write_manifest(params, dataset_label,
+                                 {"shapes": len(shapes), "failures": len(failures)})
+
+        flush([], [], [])  # commit the synchronisation (renames, removals) before computing
+        by_key = {rec.id: rec for rec in todo}
+        tasks = [(rec.id, rec.path) for rec in todo]
+        log.info("%s: %d cached, %d to compute, %d removed", out, cached, len(tasks), removed)
+        rows, specs, fails = [], [], []
+        last = time.monotonic()
+        done = 0
+        try:
+            for res in _results(tasks, params.as_dict(), jobs, scheduler):
+                rec = by_key[res["key"]]
+                base = {"id": rec.id, "path": rec.path, "sha256": rec.sha256}
+                if res["ok"]:
+                    rows.append({**base, "label": rec.label, **res["row"]})
+                    specs.append(_spectra_rows(rec.id, res["spectra"]))
+                else:
+                    fails.append({**base, "error": res["error"]})
+                    log.warning("%s: %s", rec.id, res["error"])
+                done += 1
+                if progress is not None:
+                    progress(done, len(tasks), res)
+                if len(rows) + len(fails) >= batch_size or time.monotonic() - last > flush_seconds:
+                    flush(rows, specs, fails)
+                    rows, specs, fails = [], [], []
+                    last = time.monotonic()
+        finally:  # also on Ctrl-C: keep every completed shape
+            if rows or fails:
+                flush(rows, specs, fails)
+    return IndexSummary(
+        folder=str(out), total=len(ds), computed=done, cached=cached, indexed=len(shapes),
+        failed=len(failures), removed=removed, seconds=time.perf_counter() - t0,
+        failures=tuple(zip(failures["id"], failures["error"], strict=True)),
+    )

@@ -1,0 +1,323 @@
+"""Nearest-neighbour search over Shape-DNA descriptors (scikit-learn style).
+
+How shapes of different β are compared (the β rule)
+-----------------------------------------------------
+Multi-bundle descriptors of shapes with different first Betti number β have different lengths
+(k·2^β values) and are not comparable: a distance between them would be made up. So, with
+``group_by_beta=True`` (the default for multi-bundle descriptors):
+
+1. the index keeps one :class:`sklearn.neighbors.NearestNeighbors` per β group, fitted on the
+   full descriptors of that group;
+2. a query is answered from its own β group first, by the distance between full descriptors;
+3. shapes of any other β rank **after all** same-β shapes, ordered by the distance between the
+   common prefix of the descriptors — the trivial block (the first ``k`` values, with which
+   every form starts, see :mod:`descriptors.shape_dna`), i.e. classic Shape-DNA.
+
+Each result says whether it is a same-β match (``same_beta``), and its ``distance`` is the one
+that ranked it (full descriptor or trivial block). With ``group_by_beta=False`` (the default for
+the trivial descriptor, whose length does not depend on β) there is a single group: classic
+Shape-DNA compares shapes of every topology, and the ``beta`` column shows what was mixed.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from sklearn.neighbors import NearestNeighbors
+
+from descriptors.shape_dna import METRICS, transform
+
+from .store import IndexParams, IndexStore, IndexStoreError
+
+log = logging.getLogger(__name__)
+
+# column of the shapes table for each descriptor choice
+DESCRIPTOR_COLUMNS = {"trivial": "descriptor_trivial", "multi": "descriptor",
+                      "pooled": "descriptor", "ranked": "descriptor_ranked"}
+
+
+class QueryError(ValueError):
+    """A query that cannot be answered (empty index, failed descriptor, bad option)."""
+
+
+@dataclass(frozen=True)
+class Neighbors:
+    """Ranked neighbours of one query: positions in the fitted data, distances, β rule flag."""
+
+    indices: np.ndarray
+    distances: np.ndarray
+    same_beta: np.ndarray
+
+
+class ShapeIndex:
+    """Nearest-neighbour index of shape descriptors with the β rule (module docstring).
+
+    Parameters
+    ----------
+    metric : {"euclidean", "log"}
+        Euclidean distance of the values or of their logarithms.
+    group_by_beta : bool
+        Apply the β rule. Required (and forced) when descriptors have different lengths.
+    common_length : int, optional
+        Length of the common prefix used across β groups (default: the shortest descriptor).
+    algorithm : str
+        Passed to :class:`~sklearn.neighbors.NearestNeighbors`.
+
+    Attributes (after :meth:`fit` / :meth:`load`)
+    ----------
+    n_samples_ : int
+    beta_ : (n,) int array
+    shapes_ : pandas.DataFrame or None
+        ``id, path, label, beta`` per fitted row when loaded from an index folder.
+    params_ : IndexParams or None
+    descriptor_ : str or None
+    """
+
+    def __init__(self, metric: str = "euclidean", group_by_beta: bool = True,
+                 common_length: int | None = None, algorithm: str = "brute"):
+        if metric not in METRICS:
+            raise ValueError(f"unknown metric {metric!r}; choose from {', '.join(METRICS)}")
+        self.metric = metric
+        self.group_by_beta = group_by_beta
+        self.common_length = common_length
+        self.algorithm = algorithm
+        self.shapes_ = None
+        self.params_ = None
+        self.descriptor_ = None
+
+    # -- fitting ----------------------------------------------------------------------------
+    def fit(self, X: Sequence[np.ndarray] | np.ndarray, beta: Sequence[int] | None = None):
+        """Fit on descriptors.
+
+        Parameters
+        ----------
+        X : (n, d) array or sequence of n 1-D arrays (lengths may differ between β groups)
+        beta : (n,) ints, optional
+            β of each shape (default: all 0).
+
+        Returns
+        -------
+        self
+        """
+        rows = [np.asarray(x, dtype=np.float64).ravel() for x in X]
+        if not rows:
+            raise QueryError("cannot fit an index on zero descriptors")
+        n = len(rows)
+        beta = np.zeros(n, np.int64) if beta is None else np.asarray(beta, dtype=np.int64)
+        if beta.shape != (n,):
+            raise ValueError(f"beta has shape {beta.shape}, expected ({n},)")
+        lengths = np.array([len(r) for r in rows])
+        grouped = self.group_by_beta
+        if not grouped and len(set(lengths)) > 1:
+            log.info("descriptors of different lengths: grouping by beta")
+            grouped = True
+        keys = beta if grouped else np.zeros(n, np.int64)
+        self.groups_ = {}
+        for b in np.unique(keys):
+            members = np.flatnonzero(keys == b)
+            if len(set(lengths[members])) > 1:
+                raise ValueError(f"descriptors of beta {b} have different lengths")
+            data = transform(np.vstack([rows[i] for i in members]), self.metric)
+            nn = NearestNeighbors(algorithm=self.algorithm).fit(data)
+            self.groups_[int(b)] = (members, nn)
+        self.grouped_ = grouped
+        self.common_length_ = int(self.common_length or lengths.min())
+        if grouped:  # the tail of every β rule ranking: other-β shapes by the trivial block
+            common = transform(np.vstack([r[: self.common_length_] for r in rows]), self.metric)
+            self.common_ = NearestNeighbors(algorithm=self.algorithm).fit(common)
+        else:
+            self.common_ = None
+        self.beta_ = beta
+        self.descriptor_values_ = rows
+        self.n_samples_ = n
+        return self
+
+    # -- queries ----------------------------------------------------------------------------
+    def rank(self, x: np.ndarray, beta: int = 0, n_neighbors: int | None = None,
+             exclude: int | None = None) -> Neighbors:
+        """Ranked neighbours of one descriptor under the β rule.
+
+        Parameters
+        ----------
+        x : (d,) array
+        beta : int
+        n_neighbors : int, optional
+            Default: every fitted shape.
+        exclude : int, optional
+            Fitted position to leave out (leave-one-out evaluation).
+        """
+        x = np.asarray(x, dtype=np.float64).ravel()
+        n_avail = self.n_samples_ - (exclude is not None)
+        n = n_avail if n_neighbors is None else min(int(n_neighbors), n_avail)
+        if n < 1:
+            raise QueryError("the index has no shapes to rank")
+        key = int(beta) if self.grouped_ else 0
+        idx, dist = [], []
+        members = np.zeros(0, np.int64)
+        if key in self.groups_:
+            members, nn = self.groups_[key]
+            q = transform(x, self.metric)[None]
+            if q.shape[1] != nn.n_features_in_:
+                raise QueryError(
+                    f"query descriptor has {q.shape[1]} values, the beta {beta} shapes of the "
+                    f"index have {nn.n_features_in_}"
+                )
+            m = min(n + (exclude is not None), len(members))
+            d, i = nn.kneighbors(q, m)
+            pos = members[i[0]]
+            keep = pos != exclude
+            idx.append(pos[keep][:n])
+            dist.append(d[0][keep][:n])
+        n_same = sum(len(i) for i in idx)
+        need = n - n_same
+        if need > 0 and self.common_ is not None:
+            q = transform(x[: self.common_length_], self.metric)[None]
+            m = min(need + len(members) + 1, self.n_samples_)
+            d, i = self.common_.kneighbors(q, m)
+            out = ~np.isin(i[0], members) & (i[0] != exclude)
+            idx.append(i[0][out][:need])
+            dist.append(d[0][out][:need])
+        indices = np.concatenate(idx) if idx else np.zeros(0, np.int64)
+        distances = np.concatenate(dist) if dist else np.zeros(0)
+        same = np.arange(len(indices)) < n_same
+        return Neighbors(indices.astype(np.int64), distances, same)
+
+    def kneighbors(self, X, n_neighbors: int = 5, beta: Sequence[int] | None = None,
+                   return_distance: bool = True):
+        """scikit-learn style: ``(distances, indices)`` of shape ``(n_queries, n_neighbors)``.
+
+        Rows follow the β rule (same-β shapes first); ``beta`` defaults to 0 for every query.
+        """
+        X = [np.asarray(x, dtype=np.float64).ravel() for x in X]
+        beta = [0] * len(X) if beta is None else list(beta)
+        ranks = [self.rank(x, b, n_neighbors) for x, b in zip(X, beta, strict=True)]
+        ind = np.vstack([r.indices for r in ranks])
+        if not return_distance:
+            return ind
+        return np.vstack([r.distances for r in ranks]), ind
+
+    # -- index folders ----------------------------------------------------------------------
+    @classmethod
+    def load(cls, folder: str | os.PathLike, descriptor: str | None = None,
+             metric: str = "euclidean", group_by_beta: bool | None = None) -> ShapeIndex:
+        """Load an index folder written by :func:`retrieval.indexing.build_index`.
+
+        Parameters
+        ----------
+        folder : path-like
+        descriptor : {"trivial", "multi", "ranked"}, optional
+            Which stored descriptor to search (default: the index's own; ``multi``/``ranked``
+            need an index built with ``descriptor="multi"``).
+        metric : {"euclidean", "log"}
+        group_by_beta : bool, optional
+            Default: True for multi-bundle descriptors, False for the trivial one.
+        """
+        store = IndexStore(folder)
+        params = store.params()
+        descriptor = descriptor or params.descriptor
+        if descriptor not in DESCRIPTOR_COLUMNS:
+            raise QueryError(
+                f"unknown descriptor {descriptor!r}; choose from {', '.join(DESCRIPTOR_COLUMNS)}"
+            )
+        if descriptor != "trivial" and params.descriptor != "multi":
+            raise QueryError(f"{folder} was indexed with the trivial descriptor only; "
+                             f"{descriptor!r} needs an index built with --descriptor multi")
+        shapes = store.read_table("shapes")
+        if shapes.empty:
+            raise IndexStoreError(f"{folder} holds no indexed shapes")
+        col = shapes[DESCRIPTOR_COLUMNS[descriptor]]
+        # ranked is stored only where all bundles were computed; beyond max_beta both
+        # multi-bundle columns fall back to the trivial descriptor (see the shapes' note)
+        col = col.where(col.notna(), shapes["descriptor_trivial"])
+        if group_by_beta is None:
+            group_by_beta = descriptor != "trivial"
+        self = cls(metric=metric, group_by_beta=group_by_beta, common_length=params.k)
+        self.fit(list(col), beta=shapes["beta"].to_numpy())
+        self.shapes_ = shapes[["id", "path", "label", "beta"]].reset_index(drop=True)
+        self.params_ = params
+        self.descriptor_ = descriptor
+        self.folder_ = str(folder)
+        return self
+
+    def describe(self, beta: int | None = None) -> dict:
+        """Parameters of the searched descriptor (the ``descriptor`` object of the JSON)."""
+        doc = {**(self.params_.as_dict() if self.params_ else {}),
+               "form": self.descriptor_, "metric": self.metric, "group_by_beta": self.grouped_}
+        if self.params_ is not None:
+            doc["index_descriptor"] = doc.pop("descriptor")
+        if beta is not None:
+            doc["beta"] = int(beta)
+        return doc
+
+    def descriptor_of(self, mesh: str | os.PathLike) -> tuple[np.ndarray, int]:
+        """Descriptor of a mesh file computed with the index's own parameters, and its β."""
+        from .indexing import compute_shape
+
+        if self.params_ is None:
+            raise QueryError("descriptor_of needs an index loaded from a folder")
+        res = compute_shape(str(mesh), str(mesh), self.params_.as_dict())
+        if not res["ok"]:
+            raise QueryError(f"{mesh}: {res['error']}")
+        row = res["row"]
+        value = row[DESCRIPTOR_COLUMNS[self.descriptor_]]
+        if value is None:
+            value = row["descriptor_trivial"]
+        return np.asarray(value), int(row["beta"])
+
+    def query(self, mesh: str | os.PathLike, top: int = 10) -> pd.DataFrame:
+        """Ranked neighbours of a mesh file.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns ``rank`` (1-based), ``id``, ``label``, ``distance``, ``beta``,
+            ``same_beta`` (the result's β equals the query's), ``path``.
+            The query's β is in ``.attrs["beta"]``.
+        """
+        x, beta = self.descriptor_of(mesh)
+        table = self.query_descriptor(x, beta, top)
+        table.attrs["beta"] = beta
+        return table
+
+    def query_descriptor(self, x: np.ndarray, beta: int = 0, top: int = 10) -> pd.DataFrame:
+        """Like :meth:`query` for a descriptor already computed."""
+        if top < 1:
+            raise QueryError(f"top must be positive, got {top}")
+        nb = self.rank(x, beta, top)
+        meta = (self.shapes_ if self.shapes_ is not None else
+                pd.DataFrame({"id": [str(i) for i in range(self.n_samples_)], "path": None,
+                              "label": None, "beta": self.beta_}))
+        sel = meta.iloc[nb.indices]
+        return pd.DataFrame({
+            "rank": np.arange(1, len(nb.indices) + 1), "id": sel["id"].to_numpy(),
+            "label": sel["label"].to_numpy(), "distance": nb.distances,
+            "beta": sel["beta"].to_numpy(),
+            "same_beta": sel["beta"].to_numpy() == int(beta),
+            "path": sel["path"].to_numpy(),
+        })
+
+    def query_document(self, mesh: str | os.PathLike, top: int = 10) -> dict:
+        """The JSON document of ``bundledna query``."""
+        table = self.query(mesh, top)
+        results = [
+            {"rank": int(r.rank), "id": str(r.id), "path": str(r.path),
+             "label": None if pd.isna(r.label) else str(r.label), "distance": float(r.distance),
+             "beta": int(r.beta), "same_beta": bool(r.same_beta)}
+            for r in table.itertuples(index=False)
+        ]
+        return {"query": str(mesh), "index": self.folder_,
+                "descriptor": self.describe(table.attrs["beta"]), "results": results}
+
+
+def load_index(folder: str | os.PathLike, descriptor: str | None = None,
+               metric: str = "euclidean") -> ShapeIndex:
+    """Shorthand for :meth:`ShapeIndex.load`."""
+    return ShapeIndex.load(folder, descriptor=descriptor, metric=metric)
+
+
+__all__ = ["ShapeIndex", "Neighbors", "QueryError", "load_index", "IndexParams"]
