@@ -72,7 +72,12 @@ def _poly_integral(p: dict) -> float:
     )
 
 
-def _lagrange_basis(order: int) -> list[dict]:
+def lagrange_basis(order: int) -> list[dict]:
+    """Lagrange basis of ``order`` in the local node order, as polynomials in barycentrics.
+
+    Each polynomial is a dict mapping exponents ``(i, j, k)`` of ``(λ_0, λ_1, λ_2)`` to
+    coefficients.
+    """
     basis = []
     for alpha in _lattice_nodes(order):
         phi = {(0, 0, 0): 1.0}
@@ -99,7 +104,7 @@ def reference_tensors(order: int) -> tuple[np.ndarray, np.ndarray]:
     """
     if order not in ORDERS:
         raise ValueError(f"element order must be one of {ORDERS}, got {order}")
-    basis = _lagrange_basis(order)
+    basis = lagrange_basis(order)
     nl = len(basis)
     d = [[_poly_diff(phi, a) for a in range(3)] for phi in basis]
     R = np.zeros((3, 3, nl, nl))
