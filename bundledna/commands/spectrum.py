@@ -37,6 +37,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    from descriptors.mesh import display_path
     from descriptors.spectra import MAX_ALL_BETA, load_mesh, prepare, select_bundles, solve_bundles
 
     if args.k < 1:
@@ -48,7 +49,7 @@ def run(args) -> int:
     max_beta = MAX_ALL_BETA if args.max_beta is None else args.max_beta
     chis = select_bundles(args.bundles, info.beta, max_beta)
     print(
-        f"{args.mesh}: {info.vertices} vertices, {info.faces} faces, genus {info.genus}, "
+        f"{display_path(args.mesh)}: {info.vertices} vertices, {info.faces} faces, genus {info.genus}, "
         f"{info.boundary_loops} boundary loops, beta {info.beta}; "
         f"{len(chis)} bundle(s), P{args.order}, k={args.k}",
         file=sys.stderr,

@@ -1,0 +1,111 @@
+"""Memory checks before expensive steps: parsing a file, factorizing A − σB.
+
+The size of CHOLMOD's factorization of an ``n × n`` FE matrix with ``nnz`` stored entries is
+estimated as ``FILL_PER_NLOGN · n log2 n + BYTES_PER_NNZ · nnz`` bytes (nested-dissection fill
+of a 2-D mesh graph grows like n log n; the second term is CHOLMOD's copy of the matrix and
+its workspace). The constants are a least-squares fit of cholespy's measured peak-RSS increase
+on ten matrices (P1–P3, 10k–270k unknowns, spheres, tori and the scanned hand.off): the
+estimate was within −16 % … +38 % of the measurement on every one (docs/robustness.md), so
+:func:`check_memory` refuses only when the estimate times :data:`SAFETY` exceeds
+``MemAvailable`` of ``/proc/meminfo``.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+FILL_PER_NLOGN = 44.4
+BYTES_PER_NNZ = 19.8
+# The estimate underestimated the measured peak by up to 16 %; refuse at 1.5x to be safe.
+SAFETY = 1.5
+
+
+class ResourceError(ValueError):
+    """A computation that will not fit in the available memory (a user error: too large)."""
+
+
+def available_memory() -> int | None:
+    """``MemAvailable`` of ``/proc/meminfo`` in bytes, or None where it cannot be read."""
+    try:
+        with open("/proc/meminfo", "rb") as fh:
+            for line in fh:
+                if line.startswith(b"MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def format_bytes(b: float) -> str:
+    """``b`` bytes as ``"512 B"``, ``"3.4 MiB"``, ``"12.0 GiB"``."""
+    for unit, size in (("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+        if b >= size:
+            return f"{b / size:.1f} {unit}"
+    return f"{int(b)} B"
+
+
+def estimate_factor_memory(A) -> int:
+    """Estimated peak bytes of a sparse Cholesky factorization of the ``(n, n)`` matrix ``A``.
+
+    Parameters
+    ----------
+    A : sparse (n, n)
+        The matrix to factorize (both triangles stored, as assembled).
+
+    Returns
+    -------
+    int
+        Bytes; calibrated against cholespy (CHOLMOD, its default ordering) on FE Laplacians of
+        triangle meshes, accurate to about −16 % … +38 %.
+    """
+    n = int(A.shape[0])
+    return int(FILL_PER_NLOGN * n * np.log2(max(n, 2)) + BYTES_PER_NNZ * int(A.nnz))
+
+
+def estimate_solver_memory(A, k: int = 0) -> int:
+    """Factorization plus the Krylov basis of ``max(2k + 1, 20)`` vectors and ``k`` results."""
+    n = int(A.shape[0])
+    krylov = 8 * n * (max(2 * k + 1, 20) + k) if k else 0
+    return estimate_factor_memory(A) + krylov
+
+
+def check_memory(A, available: int | None = None, k: int = 0, what: str = "A - sigma B") -> int:
+    """Refuse a factorization that will not fit in memory.
+
+    Parameters
+    ----------
+    A : sparse (n, n)
+        Matrix about to be factorized.
+    available : int, optional
+        Bytes available (default: ``MemAvailable`` of ``/proc/meminfo``; no check when that
+        cannot be read).
+    k : int
+        Eigenpairs wanted (adds the Krylov workspace).
+    what : str
+        Name of the matrix in the message.
+
+    Returns
+    -------
+    int
+        The estimate in bytes.
+
+    Raises
+    ------
+    ResourceError
+        When ``SAFETY ×`` the estimate exceeds ``available``.
+    """
+    need = estimate_solver_memory(A, k)
+    avail = available_memory() if available is None else int(available)
+    if avail is not None and SAFETY * need > avail:
+        raise ResourceError(
+            f"not enough memory: factorizing {what} ({A.shape[0]} unknowns, {A.nnz} nonzeros) "
+            f"needs about {format_bytes(need)} (x{SAFETY:g} margin), "
+            f"{format_bytes(avail)} available; use a lower --order or a coarser mesh"
+        )
+    log.debug("factorization estimate %.0f MiB of %s available", need / 2**20,
+              "?" if avail is None else f"{avail / 2**20:.0f} MiB")
+    return need

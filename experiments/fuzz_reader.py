@@ -1,0 +1,369 @@
+"""Fuzz the mesh readers: mutated OBJ/OFF/PLY/STL files must give a mesh or a MeshError.
+
+    python -m experiments.fuzz_reader --seconds 300            # fuzz descriptors.mesh.read_mesh
+    python -m experiments.fuzz_reader --seconds 30 --target igl   # show libigl's own failures
+    python -m experiments.fuzz_reader --make-seeds              # (re)write the seed files
+
+Hypothesis draws the mutations (a seed file, then a list of edits: truncation, byte flips and
+insertions, random bytes, header counts made huge or negative, numbers replaced by NaN/Inf/
+overflowing tokens, non-UTF-8 bytes, deleted/duplicated lines, splices of two seeds, a wrong
+extension). Each input is written to a temporary file and handed to a *worker subprocess*
+(address space limited by RLIMIT_AS) that runs ``read_mesh`` and ``validate_mesh``; the parent
+waits with a timeout, so a crash (the worker dies on a signal), a hang (timeout), a memory blow-up
+(MemoryError or death under the limit) or any exception other than MeshError is recorded as a
+finding, the input is saved under ``--out`` and the worker restarted. Exit status 1 when
+anything was found.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import random
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+SEEDS = Path(__file__).resolve().parents[1] / "tests" / "robustness" / "seeds"
+EXTENSIONS = (".off", ".obj", ".ply", ".stl")
+TIMEOUT = 10.0  # seconds per input; the largest seed reads in milliseconds
+MEMORY_LIMIT = 2 << 30  # RLIMIT_AS of the worker, bytes
+
+_TOKENS = (
+    b"nan", b"NaN", b"-inf", b"inf", b"1e400", b"-1e400", b"999999999", b"-999999999",
+    b"99999999999999999999999", b"-1", b"0", b"-0", b"3", b"4", b"1.5", b"0x10", b"", b"1e-320",
+    b"\xff\xfe", b"\x00", b"#", b"\n", b"/", b"//", b"3 0 0 0", b"end_header", b"element face 9",
+)
+
+
+# --------------------------------------------------------------------------------------------
+# worker: one process reading files named on stdin, answering one JSON line each
+# --------------------------------------------------------------------------------------------
+
+def _worker(target: str) -> None:
+    import resource
+
+    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
+    import logging
+
+    logging.disable(logging.CRITICAL)
+    from descriptors.mesh import MeshError, read_mesh, validate_mesh
+
+    if target == "igl":
+        import igl
+        import numpy as np
+    # the protocol gets its own copy of stdout; libigl prints to fd 1 (even echoing binary
+    # input), so fd 1 is pointed at stderr (discarded by the parent)
+    out = os.fdopen(os.dup(1), "w")
+    os.dup2(2, 1)
+    for line in sys.stdin:
+        path = line.rstrip("\n")
+        try:
+            if target == "igl":
+                # libigl's reader, then the first call that trusts its output
+                V, F = igl.read_triangle_mesh(path)
+                if F.size and F.shape[1] == 3 and len(V):
+                    igl.cotmatrix(np.asarray(V, float), np.asarray(F, np.int64))
+                status = "read"
+            else:
+                V, F = read_mesh(path)
+                validate_mesh(V, F)
+                status = "read"
+        except RuntimeError as exc:  # libigl's own refusal ("Failed to read mesh from")
+            status = "refused" if target == "igl" else f"bug: RuntimeError: {str(exc)[:200]}"
+        except MeshError as exc:
+            status = "refused"
+            msg = str(exc)
+            if "\n" in msg or not msg:
+                status = f"bug: MeshError message not one line: {msg!r}"
+        except Exception as exc:  # everything else is a finding
+            status = f"bug: {type(exc).__name__}: {str(exc)[:200]}"
+        out.write(json.dumps({"status": status}) + "\n")
+        out.flush()
+
+
+class _Worker:
+    def __init__(self, target: str):
+        self.target = target
+        self.proc = None
+        self.start()
+
+    def start(self) -> None:
+        env = dict(os.environ, OPENBLAS_NUM_THREADS="1", PYTHONFAULTHANDLER="")
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "experiments.fuzz_reader", "--worker", "--target", self.target],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+            text=True, errors="replace", cwd=Path(__file__).resolve().parents[1], env=env,
+        )
+
+    def run(self, path: str, timeout: float = TIMEOUT) -> str:
+        """Status of one input: 'read', 'refused', 'bug: …', 'crash: …' or 'hang'."""
+        import selectors
+
+        assert self.proc is not None and self.proc.stdin and self.proc.stdout
+        try:
+            self.proc.stdin.write(path + "\n")
+            self.proc.stdin.flush()
+        except BrokenPipeError:
+            return self._died()
+        sel = selectors.DefaultSelector()
+        sel.register(self.proc.stdout, selectors.EVENT_READ)
+        ready = sel.select(timeout)
+        sel.close()
+        if not ready:
+            self.proc.kill()
+            self.proc.wait()
+            self.start()
+            return "hang"
+        line = self.proc.stdout.readline()
+        if not line:
+            return self._died()
+        try:
+            return json.loads(line)["status"]
+        except (ValueError, KeyError):
+            return f"bug: garbled worker answer {line[:80]!r}"
+
+    def _died(self) -> str:
+        assert self.proc is not None
+        rc = self.proc.wait()
+        self.start()
+        return f"crash: worker exited with {rc}" + (" (killed by a signal)" if rc < 0 else "")
+
+    def close(self) -> None:
+        if self.proc is not None:
+            self.proc.stdin.close()
+            try:
+                self.proc.wait(5)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+
+
+# --------------------------------------------------------------------------------------------
+# seeds and mutations
+# --------------------------------------------------------------------------------------------
+
+def make_seeds(folder: Path = SEEDS) -> list[Path]:
+    """Write small valid meshes in every format (generated shapes) into ``folder``."""
+    import igl
+    import numpy as np
+
+    from experiments.shapes import sphere, torus_of_revolution
+
+    folder.mkdir(parents=True, exist_ok=True)
+    tet_v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
+    tet_f = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    shapes = {"tet": (tet_v, tet_f), "torus": torus_of_revolution(1.0, 0.4, 6, 4),
+              "sphere": sphere(1)}
+    written = []
+    for name, (V, F) in shapes.items():
+        V = np.ascontiguousarray(V, float)
+        F = np.ascontiguousarray(F, np.int64)
+        for ext in (".off", ".obj"):
+            p = folder / f"{name}{ext}"
+            igl.write_triangle_mesh(str(p), V, F, encoding=igl.FileEncoding.Ascii)
+            written.append(p)
+        for enc, tag in ((igl.FileEncoding.Ascii, "ascii"), (igl.FileEncoding.Binary, "bin")):
+            p = folder / f"{name}-{tag}.ply"
+            igl.write_triangle_mesh(str(p), V, F, encoding=enc)
+            written.append(p)
+    p = folder / "tet-bin.stl"
+    igl.write_triangle_mesh(str(p), tet_v, tet_f, encoding=igl.FileEncoding.Binary)
+    written.append(p)
+    p = folder / "tet-ascii.stl"
+    igl.write_triangle_mesh(str(p), tet_v, tet_f, encoding=igl.FileEncoding.Ascii)
+    written.append(p)
+    # an OBJ with slashes, negative indices and a quad
+    p = folder / "quad-slashes.obj"
+    p.write_bytes(b"# hand-written\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0.5 0.5 1\n"
+                  b"vt 0 0\nf 1/1 2/1 3/1 4/1\nf -5//1 -4//1 -1//1\nf 2 3 5\nf 3 4 5\nf 4 1 5\n")
+    written.append(p)
+    return written
+
+
+def seed_files(folder: Path = SEEDS) -> list[Path]:
+    """The seed meshes plus kept regression inputs (``folder/regressions``)."""
+    files = [p for p in sorted(folder.glob("*")) if p.suffix in EXTENSIONS]
+    files += [p for p in sorted((folder / "regressions").glob("*")) if p.suffix in EXTENSIONS]
+    return files
+
+
+def _number_spans(data: bytes) -> list[tuple[int, int]]:
+    import re
+
+    return [m.span() for m in re.finditer(rb"-?\d+(\.\d+)?(e-?\d+)?", data[:20000])]
+
+
+def mutate(data: bytes, other: bytes, ops: list[tuple[int, float, float, int]]) -> bytes:
+    """Apply edits ``(kind, where, amount, pick)`` (where/amount in [0, 1]) to ``data``."""
+    for kind, where, amount, pick in ops:
+        n = len(data)
+        pos = int(where * n)
+        if kind == 0:  # truncate
+            data = data[:pos]
+        elif kind == 1:  # flip bytes
+            b = bytearray(data)
+            for j in range(1 + int(amount * 8)):
+                if b:
+                    b[(pos + 7 * j) % len(b)] ^= 1 << (pick + j) % 8
+            data = bytes(b)
+        elif kind == 2:  # insert random bytes
+            rnd = random.Random(pick).randbytes(1 + int(amount * 64))
+            data = data[:pos] + rnd + data[pos:]
+        elif kind == 3:  # replace a number (header counts come first) by a nasty token
+            spans = _number_spans(data)
+            if spans:
+                i = int(amount * amount * (len(spans) - 1))  # biased toward the header
+                s, e = spans[i]
+                data = data[:s] + _TOKENS[pick % len(_TOKENS)] + data[e:]
+        elif kind == 4:  # insert a nasty token
+            data = data[:pos] + b" " + _TOKENS[pick % len(_TOKENS)] + b" " + data[pos:]
+        elif kind == 5:  # delete or duplicate a line
+            lines = data.split(b"\n")
+            i = int(where * (len(lines) - 1))
+            if amount < 0.5:
+                del lines[i]
+            else:
+                lines.insert(i, lines[i])
+            data = b"\n".join(lines)
+        elif kind == 6:  # splice with another seed
+            data = data[:pos] + other[int(amount * len(other)):]
+        elif kind == 7:  # delete a range
+            data = data[:pos] + data[pos + 1 + int(amount * 200):]
+        elif kind == 8:  # multiply a header count
+            spans = _number_spans(data)
+            if spans:
+                s, e = spans[pick % min(len(spans), 4)]
+                data = data[:s] + str(10 ** (1 + int(amount * 12))).encode() + data[e:]
+    return data
+
+
+@dataclass
+class Report:
+    seconds: float = 0.0
+    inputs: int = 0
+    statuses: dict = field(default_factory=dict)
+    findings: list = field(default_factory=list)
+
+
+def _draw(strategy, n: int, seed: int) -> list:
+    """``n`` examples of a hypothesis strategy (generation only: nothing can fail here)."""
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import seed as hseed
+
+    out: list = []
+
+    @hseed(seed)
+    @settings(max_examples=n, deadline=None, database=None,
+              suppress_health_check=list(HealthCheck))
+    @given(strategy)
+    def collect(c):
+        out.append(c)
+
+    collect()
+    return out
+
+
+def fuzz(
+    seconds: float,
+    target: str = "reader",
+    out: Path | None = None,
+    seed: int = 0,
+    batch: int = 50,
+    log=None,
+) -> Report:
+    """Fuzz for ``seconds``; findings (status, saved path) in the returned report."""
+    from hypothesis import strategies as st
+
+    seeds = [p.read_bytes() for p in seed_files()]
+    seed_ext = [p.suffix for p in seed_files()]
+    if not seeds:
+        raise SystemExit(f"no seed files in {SEEDS}: run with --make-seeds")
+    op = st.tuples(st.integers(0, 8), st.floats(0, 1), st.floats(0, 1), st.integers(0, 1 << 16))
+    case = st.tuples(
+        st.integers(0, len(seeds) - 1), st.integers(0, len(seeds) - 1),
+        st.lists(op, min_size=1, max_size=4),
+        st.sampled_from([None, *EXTENSIONS]),
+    )
+    report = Report()
+    worker = _Worker(target)
+    tmp = Path(tempfile.mkdtemp(prefix="fuzz-reader-"))
+    t0 = time.monotonic()
+    rnd = random.Random(seed)
+    try:
+        while time.monotonic() - t0 < seconds:
+            # hypothesis draws the cases; a fresh random seed per batch keeps them new
+            cases = _draw(case, batch, rnd.getrandbits(64))
+            for i, j, ops, ext in cases:
+                data = mutate(seeds[i], seeds[j], ops)
+                path = tmp / f"input{ext or seed_ext[i]}"
+                path.write_bytes(data)
+                status = worker.run(str(path))
+                report.inputs += 1
+                key = status.split(":")[0]
+                report.statuses[key] = report.statuses.get(key, 0) + 1
+                if key not in ("read", "refused"):
+                    digest = hashlib.sha1(data).hexdigest()[:12]
+                    saved = None
+                    if out is not None:
+                        out.mkdir(parents=True, exist_ok=True)
+                        saved = out / f"{key}-{digest}{path.suffix}"
+                        shutil.copyfile(path, saved)
+                    report.findings.append((status, str(saved)))
+                    if log:
+                        log(f"FOUND {status} -> {saved}")
+                if time.monotonic() - t0 >= seconds:
+                    break
+    finally:
+        worker.close()
+        shutil.rmtree(tmp, ignore_errors=True)
+    report.seconds = time.monotonic() - t0
+    return report
+
+
+def replay(paths: list[Path], target: str = "reader") -> list[tuple[Path, str]]:
+    """Status of each file, read by a worker subprocess."""
+    worker = _Worker(target)
+    try:
+        return [(p, worker.run(str(p))) for p in paths]
+    finally:
+        worker.close()
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m experiments.fuzz_reader", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seconds", type=float, default=60.0, help="time budget (default 60)")
+    ap.add_argument("--target", choices=("reader", "igl"), default="reader",
+                    help="reader: descriptors.mesh (default); igl: libigl read + cotmatrix")
+    ap.add_argument("--out", type=Path, default=Path("fuzz-findings"),
+                    help="folder for inputs that crashed/hung (default ./fuzz-findings)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--make-seeds", action="store_true", help="write the seed files and exit")
+    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.worker:
+        _worker(args.target)
+        return 0
+    if args.make_seeds:
+        for p in make_seeds():
+            print(p, file=sys.stderr)
+        return 0
+
+    def log(msg):
+        print(msg, file=sys.stderr, flush=True)
+
+    rep = fuzz(args.seconds, args.target, args.out, args.seed, log=log)
+    print(json.dumps({"seconds": round(rep.seconds, 1), "inputs": rep.inputs,
+                      "statuses": rep.statuses, "findings": len(rep.findings)}), flush=True)
+    return 1 if rep.findings else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

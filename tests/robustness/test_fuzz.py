@@ -1,0 +1,60 @@
+"""The mesh reader under fuzzing (issue 6): seeds and kept regressions replayed, then a short
+bounded fuzz. Inputs run in a worker subprocess, so a crash or hang is a failure, not fatal."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from descriptors.mesh import MeshError, read_mesh, validate_mesh
+from experiments.fuzz_reader import fuzz, mutate, replay, seed_files
+
+SEEDS = Path(__file__).resolve().parent / "seeds"
+REGRESSIONS = sorted((SEEDS / "regressions").glob("*"))
+
+
+def test_seeds_are_valid_meshes():
+    seeds = [p for p in seed_files() if p.parent == SEEDS]
+    assert len(seeds) >= 15 and {p.suffix for p in seeds} == {".off", ".obj", ".ply", ".stl"}
+    for p in seeds:
+        validate_mesh(*read_mesh(p))
+
+
+def test_regressions_replayed_in_a_subprocess():
+    """Inputs that crashed (SIGSEGV/SIGABRT), hung or exhausted memory in libigl's reader +
+    cotmatrix: the reader refuses each with a MeshError, in a worker that survives."""
+    assert len(REGRESSIONS) >= 10
+    statuses = dict(replay(REGRESSIONS))
+    assert all(s in ("read", "refused") for s in statuses.values()), statuses
+
+
+@pytest.mark.parametrize("path", REGRESSIONS, ids=lambda p: p.name)
+def test_regression_message_is_one_line(path):
+    try:
+        validate_mesh(*read_mesh(path))
+    except MeshError as exc:
+        assert "\n" not in str(exc) and str(exc).startswith(str(path))
+
+
+def test_harness_detects_a_crash(tmp_path):
+    """The worker really isolates crashes: libigl's cotmatrix segfaults on out-of-range faces."""
+    p = tmp_path / "oob.off"
+    p.write_text("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 200000000\n")
+    ((_, status),) = replay([p], target="igl")
+    assert status.startswith("crash") or status == "hang", status
+    ((_, status),) = replay([p])
+    assert status == "refused"
+
+
+def test_mutations_change_the_input():
+    data = (SEEDS / "tet.off").read_bytes()
+    assert mutate(data, data, [(0, 0.5, 0.0, 0)]) == data[: len(data) // 2]
+    assert b"nan" in mutate(data, data, [(3, 0.0, 0.9, 0)])
+
+
+def test_short_bounded_fuzz():
+    rep = fuzz(8.0, seed=12345)
+    assert rep.inputs > 100
+    assert not rep.findings, rep.findings
+    assert rep.seconds < 20

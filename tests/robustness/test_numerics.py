@@ -1,0 +1,124 @@
+"""Numerical faults (issue 6, "Numerics"): non-convergence, k too large, a shift at an
+eigenvalue, not enough memory; API and CLI."""
+
+from __future__ import annotations
+
+import inspect
+
+import numpy as np
+import pytest
+import scipy.sparse.linalg as spla
+
+import descriptors.eigen as eigen
+import descriptors.resources as resources
+import descriptors.spectra as spectra
+from descriptors.eigen import EigenSolverError
+from descriptors.resources import ResourceError, check_memory, estimate_factor_memory
+from descriptors.spectra import prepare, solve_bundle
+from experiments.shapes import sphere
+from tests.robustness.helpers import cli_error, cli_ok, write_off
+
+REAL_EIGSH = spla.eigsh
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return prepare(*sphere(3))  # 642 unknowns: above DENSE_LIMIT, the sparse path
+
+
+@pytest.fixture
+def arpack_only(monkeypatch):
+    """Make the block method (when present) fail, so that ARPACK and its retry run."""
+    if hasattr(eigen, "block_krylov_schur"):
+        def no_block(*a, **kw):
+            raise EigenSolverError("block method disabled by the test")
+
+        monkeypatch.setattr(eigen, "block_krylov_schur", no_block)
+
+
+def failing_eigsh(times: int, calls: list):
+    def fake(A, k=6, **kw):
+        calls.append(kw.get("ncv"))
+        if len(calls) <= times:
+            raise spla.ArpackNoConvergence("no convergence (test)", np.zeros(0), np.zeros((0, 0)))
+        return REAL_EIGSH(A, k=k, **kw)
+
+    return fake
+
+
+def test_nonconvergence_once_is_retried(problem, monkeypatch, arpack_only):
+    calls: list = []
+    monkeypatch.setattr(spla, "eigsh", failing_eigsh(1, calls))
+    b = solve_bundle(problem, "", 6)
+    assert len(calls) == 2 and calls[1] > calls[0]  # retried with a larger Krylov space
+    assert b.solver.attempts >= 2 and b.residuals.max() < 1e-8
+
+
+def test_nonconvergence_always_is_a_clear_error(problem, monkeypatch, arpack_only, tmp_path,
+                                                 capsys):
+    calls: list = []
+    monkeypatch.setattr(spla, "eigsh", failing_eigsh(10**6, calls))
+    with pytest.raises(EigenSolverError, match="eigensolver did not converge for k=6"):
+        solve_bundle(problem, "", 6)
+    assert len(calls) == 2
+    p = write_off(tmp_path / "s.off", problem.V, problem.F)
+    line = cli_error(["spectrum", str(p), "--k", "6"], capsys)
+    assert "eigensolver did not converge" in line and "try a smaller k" in line
+
+
+def test_k_larger_than_dofs(problem, tmp_path, capsys):
+    with pytest.raises(EigenSolverError, match="k = 700 eigenpairs requested but the problem "
+                       "has only 642 degrees of freedom"):
+        solve_bundle(problem, "", 700)
+    p = write_off(tmp_path / "s.off", problem.V, problem.F)
+    assert "only 642 degrees of freedom" in cli_error(["spectrum", str(p), "--k", "700"], capsys)
+    assert "--k must be positive" in cli_error(["spectrum", str(p), "--k", "0"], capsys)
+
+
+def test_shift_at_an_eigenvalue_recovers(problem):
+    """Documented recovery: CHOLMOD refuses the singular A − σB, SuperLU factorizes it (the
+    pivot is tiny, not zero) and shift-invert still returns the right eigenvalues."""
+    ref = solve_bundle(problem, "", 6)
+    for sigma in (0.0, float(ref.eigenvalues[1])):  # exactly at λ0 = 0 and at λ1
+        b = solve_bundle(problem, "", 6, shift=sigma)
+        assert b.solver.factorization == "superlu"
+        np.testing.assert_allclose(b.eigenvalues, ref.eigenvalues, rtol=1e-9, atol=1e-9)
+    with pytest.raises(EigenSolverError, match="CHOLMOD failed: Matrix is not positive definite"):
+        solve_bundle(problem, "", 6, shift=0.0, factorization="cholmod")
+
+
+@pytest.mark.xfail(strict=True, reason="eigen.py: SuperLU's 'exactly singular' RuntimeError is "
+                   "not yet turned into EigenSolverError (docs/robustness.md, pending lead)")
+def test_shift_exactly_singular_is_a_clear_error(problem, monkeypatch):
+    def singular(*a, **kw):
+        raise RuntimeError("Factor is exactly singular")
+
+    monkeypatch.setattr(spla, "splu", singular)
+    with pytest.raises(EigenSolverError, match="singular"):
+        solve_bundle(problem, "", 6, shift=0.0)
+
+
+def test_memory_estimate_and_refusal(problem):
+    A, B = problem.discretization.matrices(spectra.transition_set(problem.generators, ""))
+    C = (A + 0.1 * B).tocsc()
+    est = estimate_factor_memory(C)
+    n = C.shape[0]
+    assert est == int(44.4 * n * np.log2(n) + 19.8 * C.nnz)
+    assert check_memory(C, available=10 * 2**30, k=6) >= est
+    with pytest.raises(ResourceError, match=r"not enough memory: factorizing A - sigma B \(642 "
+                       r"unknowns, .* KiB \(x1.5 margin\), 1000 B available; use a lower "
+                       r"--order or a coarser mesh"):
+        check_memory(C, available=1000, k=6)
+    assert isinstance(ResourceError("x"), ValueError)  # the CLI maps it to exit 1
+    assert resources.available_memory() is None or resources.available_memory() > 0
+
+
+@pytest.mark.skipif("check_memory" not in inspect.getsource(spectra),
+                    reason="pending: the lead wires resources.check_memory into spectra")
+def test_memory_refusal_through_cli(problem, monkeypatch, tmp_path, capsys):
+    p = write_off(tmp_path / "s.off", problem.V, problem.F)
+    monkeypatch.setattr(resources, "available_memory", lambda: 100_000)
+    line = cli_error(["spectrum", str(p), "--k", "6"], capsys)
+    assert "not enough memory" in line
+    monkeypatch.undo()
+    cli_ok(["spectrum", str(p), "--k", "6"], capsys)
