@@ -72,7 +72,18 @@ def _from_manifest(manifest: Path) -> list[tuple[str, Path, str | None]]:
     return rows
 
 
-def load_dataset(source: str | os.PathLike, hash_files: bool = True) -> pd.DataFrame:
+def _sha256_or_none(path: str) -> str | None:
+    # a file listed but unreadable (vanished after listing, permissions) has no cache key; the
+    # indexer then records why it could not be read
+    try:
+        return file_sha256(path)
+    except OSError as exc:
+        log.warning("%s: cannot hash (%s)", path, exc.strerror or exc)
+        return None
+
+
+def load_dataset(source: str | os.PathLike, hash_files: bool = True,
+                 missing: str = "error") -> pd.DataFrame:
     """Table of the meshes of a dataset.
 
     Parameters
@@ -82,6 +93,10 @@ def load_dataset(source: str | os.PathLike, hash_files: bool = True) -> pd.DataF
         ``.csv`` manifest with columns ``path[,label]``.
     hash_files : bool
         Compute the ``sha256`` column (the index's cache key).
+    missing : {"error", "keep"}
+        What to do with manifest entries whose file does not exist: raise, or keep their rows
+        (``sha256`` None) so that the caller can report each one (the indexer records them as
+        failures). With ``"keep"`` a file that cannot be hashed also gets ``sha256`` None.
 
     Returns
     -------
@@ -91,8 +106,11 @@ def load_dataset(source: str | os.PathLike, hash_files: bool = True) -> pd.DataF
     Raises
     ------
     DatasetError
-        Missing source, a manifest entry whose file does not exist, duplicate ids, or no meshes.
+        Missing source, a manifest entry whose file does not exist (``missing="error"``),
+        duplicate ids, or no meshes.
     """
+    if missing not in ("error", "keep"):
+        raise ValueError(f"missing must be 'error' or 'keep', got {missing!r}")
     source = Path(source)
     if not source.exists():
         raise DatasetError(f"dataset {source} does not exist")
@@ -104,9 +122,12 @@ def load_dataset(source: str | os.PathLike, hash_files: bool = True) -> pd.DataF
         raise DatasetError(f"dataset {source} is neither a folder nor a .csv manifest")
     if not rows:
         raise DatasetError(f"dataset {source} contains no mesh files ({', '.join(MESH_SUFFIXES)})")
-    missing = [str(p) for _, p, _ in rows if not p.is_file()]
-    if missing:
-        raise DatasetError(f"{len(missing)} manifest entries do not exist, e.g. {missing[0]}")
+    absent = [str(p) for _, p, _ in rows if not p.is_file()]
+    if absent and missing == "error":
+        raise DatasetError(f"{len(absent)} manifest entries do not exist, e.g. {absent[0]}")
+    if absent:
+        log.warning("dataset %s: %d listed files do not exist, e.g. %s", source, len(absent),
+                    absent[0])
     df = pd.DataFrame(
         {
             "id": [r[0] for r in rows],
@@ -117,6 +138,11 @@ def load_dataset(source: str | os.PathLike, hash_files: bool = True) -> pd.DataF
     dup = df["id"][df["id"].duplicated()]
     if len(dup):
         raise DatasetError(f"dataset {source} lists {dup.iloc[0]!r} more than once")
-    df["sha256"] = [file_sha256(p) for p in df["path"]] if hash_files else None
+    if not hash_files:
+        df["sha256"] = None
+    elif missing == "keep":
+        df["sha256"] = [_sha256_or_none(p) for p in df["path"]]
+    else:
+        df["sha256"] = [file_sha256(p) for p in df["path"]]
     log.info("dataset %s: %d meshes, %d labels", source, len(df), df["label"].nunique())
     return df.sort_values("id", kind="stable").reset_index(drop=True)

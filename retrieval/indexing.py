@@ -11,13 +11,26 @@ a record); :func:`build_index` runs it over a dataset serially, in local process
   ``retry_failed=True``;
 - results are written every ``batch_size`` completed shapes (or ``flush_seconds``), each table
   atomically, so an interrupted run loses at most the unflushed batch and the next run resumes;
-- a lock file keeps a second indexer off the same folder.
+- a lock file keeps a second indexer off the same folder;
+- a file listed in the dataset that does not exist (or cannot be read) is a failure row, like a
+  file that cannot be parsed; it is retried on every run (it has no content hash);
+- with ``jobs > 1``, a worker process that dies (killed, segfault, out of memory) does not stop
+  the run: joblib/loky then loses every task in flight, so each worker marks the task it is
+  running in a small file; after the crash the marked tasks are rerun one by one, each in a
+  fresh single-worker pool, and the one whose worker dies again is recorded as a failure
+  (``worker died while computing this shape ...``); the others go back to a fresh pool. On a
+  Dask cluster the scheduler retries a task whose worker died and then reports it
+  (``KilledWorker``), which is recorded the same way. A serial run (``jobs=1``) computes in the
+  indexing process itself: a crash there ends the run, and the next run resumes.
 """
 
 from __future__ import annotations
 
 import logging
 import os
+import re
+import shutil
+import tempfile
 import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
@@ -27,7 +40,7 @@ import numpy as np
 import pandas as pd
 
 from .dataset import load_dataset
-from .store import IndexParams, IndexStore, IndexStoreError, empty_table
+from .store import IndexParams, IndexStore, IndexStoreError, empty_table, remove_stale_temporaries
 
 log = logging.getLogger(__name__)
 
@@ -138,31 +151,122 @@ def compute_shape(key: str, path: str, params: dict) -> dict:
         return {"key": key, "ok": False, "error": _one_line(exc)}
 
 
-def _serial(tasks: list[tuple[str, str]], params: dict) -> Iterator[dict]:
+Compute = Callable[[str, str, dict], dict]
+
+
+def _serial(tasks: list[tuple[str, str]], params: dict, compute: Compute) -> Iterator[dict]:
     for key, path in tasks:
-        yield compute_shape(key, path, params)
+        yield compute(key, path, params)
 
 
-def _joblib(tasks: list[tuple[str, str]], params: dict, jobs: int) -> Iterator[dict]:
+def _tracked(compute: Compute, key: str, path: str, params: dict, marks: str) -> dict:
+    """Run ``compute`` in a worker, marking the task as in flight in ``marks/<pid>``."""
+    mark = Path(marks) / str(os.getpid())
+    mark.write_text(key, encoding="utf-8")
+    res = compute(key, path, params)
+    mark.unlink(missing_ok=True)
+    return res
+
+
+def _in_flight(marks: Path) -> list[str]:
+    keys = []
+    for mark in sorted(marks.iterdir()):
+        try:
+            keys.append(mark.read_text(encoding="utf-8"))
+        except OSError:
+            pass
+    return keys
+
+
+def _worker_death(exc: BaseException) -> str:
+    codes = re.search(r"exit codes? of the workers? (?:are|is) \{([^}]*)\}", str(exc))
+    how = f" (exit {codes.group(1)})" if codes else ""
+    return (f"WorkerDied: worker died while computing this shape{how}: killed, crashed "
+            "(segfault) or out of memory; rerun with --jobs 1 to see the crash")
+
+
+def _isolated(compute: Compute, tasks: list[tuple[str, str]], params: dict) -> list[dict]:
+    """Each task in its own fresh single-worker loky pool, so a worker death names its task."""
+    from joblib.externals.loky.process_executor import ProcessPoolExecutor, TerminatedWorkerError
+
+    env = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    pools = [ProcessPoolExecutor(max_workers=1, env=env) for _ in tasks]
+    try:
+        futures = [ex.submit(compute, key, path, params)
+                   for ex, (key, path) in zip(pools, tasks, strict=True)]
+        out = []
+        for fut, (key, _) in zip(futures, tasks, strict=True):
+            try:
+                out.append(fut.result())
+            except TerminatedWorkerError as exc:
+                out.append({"key": key, "ok": False, "error": _worker_death(exc)})
+        return out
+    finally:
+        for ex in pools:
+            ex.shutdown(wait=True, kill_workers=True)
+
+
+def _joblib(tasks: list[tuple[str, str]], params: dict, jobs: int,
+            compute: Compute) -> Iterator[dict]:
     from joblib import Parallel, delayed, parallel_config
+    from joblib.externals.loky.process_executor import TerminatedWorkerError
 
-    # inner_max_num_threads sets OPENBLAS/OMP/MKL_NUM_THREADS=1 in each loky worker
-    with parallel_config(backend="loky", inner_max_num_threads=1):
-        run = Parallel(n_jobs=jobs, return_as="generator_unordered")
-        yield from run(delayed(compute_shape)(k, p, params) for k, p in tasks)
+    remaining = dict(tasks)
+    blind = 0  # consecutive worker deaths with no task in flight
+    while remaining:
+        marks = Path(tempfile.mkdtemp(prefix="bundledna-inflight-"))
+        suspects: list[str] = []
+        try:
+            # inner_max_num_threads sets OPENBLAS/OMP/MKL_NUM_THREADS=1 in each loky worker
+            with parallel_config(backend="loky", inner_max_num_threads=1):
+                run = Parallel(n_jobs=jobs, return_as="generator_unordered")
+                for res in run(delayed(_tracked)(compute, k, p, params, str(marks))
+                               for k, p in list(remaining.items())):
+                    remaining.pop(res["key"], None)
+                    yield res
+            return
+        except TerminatedWorkerError as exc:
+            # loky lost every task in flight; the marks say which tasks were running
+            suspects = [k for k in _in_flight(marks) if k in remaining]
+            log.warning("a worker process died (%s); %d task(s) were in flight, %d left",
+                        " ".join(str(exc).split())[:120], len(suspects), len(remaining))
+            if not suspects:
+                blind += 1
+                if blind >= 3:
+                    raise RuntimeError(
+                        "worker processes keep dying outside any shape computation: "
+                        f"{' '.join(str(exc).split())[:200]}"
+                    ) from None
+        finally:
+            shutil.rmtree(marks, ignore_errors=True)
+        if suspects:
+            blind = 0
+        # at most `jobs` suspects (one mark per worker): rerun them side by side, one per pool
+        yield from _isolated(compute, [(k, remaining.pop(k)) for k in suspects], params)
 
 
-def _dask(tasks: list[tuple[str, str]], params: dict, scheduler) -> Iterator[dict]:
+def _dask(tasks: list[tuple[str, str]], params: dict, scheduler,
+          compute: Compute) -> Iterator[dict]:
     from distributed import Client, as_completed
 
     client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
     try:
         keys = [k for k, _ in tasks]
         paths = [p for _, p in tasks]
-        futures = client.map(compute_shape, keys, paths, [params] * len(tasks), pure=False)
+        futures = client.map(compute, keys, paths, [params] * len(tasks), pure=False)
+        key_of = {fut.key: k for fut, k in zip(futures, keys, strict=True)}
         try:
             for fut in as_completed(futures):
-                yield fut.result()
+                try:
+                    res = fut.result()
+                except Exception as exc:  # KilledWorker: its workers kept dying on this task
+                    name = type(exc).__name__
+                    if name == "KilledWorker":
+                        error = _worker_death(exc)
+                    else:
+                        error = f"{name}: {' '.join(str(exc).split())}"
+                    res = {"key": key_of[fut.key], "ok": False, "error": error}
+                yield res
         finally:
             client.cancel(futures)
     finally:
@@ -170,14 +274,14 @@ def _dask(tasks: list[tuple[str, str]], params: dict, scheduler) -> Iterator[dic
             client.close()
 
 
-def _results(tasks, params: dict, jobs: int, scheduler) -> Iterable[dict]:
+def _results(tasks, params: dict, jobs: int, scheduler, compute: Compute) -> Iterable[dict]:
     if not tasks:
         return iter(())
     if scheduler is not None:
-        return _dask(tasks, params, scheduler)
+        return _dask(tasks, params, scheduler, compute)
     if jobs != 1:
-        return _joblib(tasks, params, jobs)
-    return _serial(tasks, params)
+        return _joblib(tasks, params, jobs, compute)
+    return _serial(tasks, params, compute)
 
 
 def _sync_with_dataset(ds, shapes, spectra, failures, retry_failed):
@@ -185,12 +289,16 @@ def _sync_with_dataset(ds, shapes, spectra, failures, retry_failed):
 
     Matching is by content hash, so a renamed or relabelled file keeps its computed row.
     """
-    by_hash = shapes.drop_duplicates("sha256").set_index("sha256")
-    failed_by_hash = failures.drop_duplicates("sha256").set_index("sha256")
+    by_hash = shapes.dropna(subset=["sha256"]).drop_duplicates("sha256").set_index("sha256")
+    # a failure without a hash (file missing or unreadable) is retried on every run
+    failed_by_hash = (failures.dropna(subset=["sha256"]).drop_duplicates("sha256")
+                      .set_index("sha256"))
     spectra_by_id = dict(tuple(spectra.groupby("shape", sort=False)))
     keep_rows, keep_spectra, keep_fail, todo = [], [], [], []
     for rec in ds.itertuples(index=False):
-        if rec.sha256 in by_hash.index:
+        if pd.isna(rec.sha256):
+            todo.append(rec)
+        elif rec.sha256 in by_hash.index:
             old = by_hash.loc[rec.sha256]
             row = old.to_dict()
             row.update(id=rec.id, path=rec.path, label=rec.label, sha256=rec.sha256)
@@ -230,6 +338,7 @@ def build_index(
     flush_seconds: float = 30.0,
     retry_failed: bool = False,
     progress: Callable[[int, int, dict], None] | None = None,
+    compute: Compute = compute_shape,
 ) -> IndexSummary:
     """Index every mesh of a dataset (see the module docstring for caching and resume).
 
@@ -254,6 +363,10 @@ def build_index(
         Recompute files recorded as failures.
     progress : callable, optional
         ``progress(done, total, result)`` after each computed shape.
+    compute : callable, optional
+        The per-shape work function, default :func:`compute_shape`; a replacement must have
+        its signature and return contract and be picklable for ``jobs > 1`` or a scheduler
+        (a module-level function). Meant for tests (fault injection) and custom pipelines.
 
     Returns
     -------
@@ -272,9 +385,11 @@ def build_index(
     if batch_size < 1:
         raise ValueError(f"batch_size must be positive, got {batch_size}")
     t0 = time.perf_counter()
-    ds = load_dataset(dataset)
+    ds = load_dataset(dataset, missing="keep")
     store = IndexStore(out)
     with store.lock():
+        for tmp in remove_stale_temporaries(store.folder):
+            log.info("removed %s, left by an interrupted writer", tmp)
         if store.exists():
             old = store.params()
             if old != params:
@@ -288,28 +403,41 @@ def build_index(
         else:
             shapes, spectra, failures = (empty_table(n) for n in ("shapes", "spectra", "failures"))
         n_before = len(shapes) + len(failures)
+        old_failed_ids = set(failures["id"][failures["sha256"].isna()])
+        old_failed_hashes = set(failures["sha256"].dropna())
         shapes, spectra, failures, todo = _sync_with_dataset(ds, shapes, spectra, failures,
                                                              retry_failed)
         cached = len(shapes) + len(failures)
-        removed = n_before - cached
+        # failures recomputed in this run (hashless, or --retry-failed) did not leave
+        retried = sum((pd.isna(rec.sha256) and rec.id in old_failed_ids)
+                      or (not pd.isna(rec.sha256) and rec.sha256 in old_failed_hashes)
+                      for rec in todo)
+        removed = n_before - cached - retried
         dataset_label = str(Path(dataset).resolve())
 
         def flush(new_rows, new_spectra, new_fail):
+            # the in-memory tables change only once the files are written: a flush interrupted
+            # by Ctrl-C is simply redone by the final flush, without adding its rows twice
             nonlocal shapes, spectra, failures
+            sh, sp, fa = shapes, spectra, failures
             if new_rows:
-                shapes = pd.concat([shapes, pd.DataFrame(new_rows)], ignore_index=True)
+                sh = pd.concat([sh, pd.DataFrame(new_rows)], ignore_index=True)
             if new_spectra:
-                spectra = pd.concat([spectra, *new_spectra], ignore_index=True)
+                sp = pd.concat([sp, *new_spectra], ignore_index=True)
             if new_fail:
-                failures = pd.concat([failures, pd.DataFrame(new_fail)], ignore_index=True)
+                fa = pd.concat([fa, pd.DataFrame(new_fail)], ignore_index=True)
+            # (and should Ctrl-C land between the commit and the caller clearing its lists, the
+            # rows come again: keep one of each)
+            sh = sh.drop_duplicates("id", keep="last")
+            sp = sp.drop_duplicates(["shape", "chi", "i"], keep="last")
+            fa = fa.drop_duplicates("id", keep="last")
             # sorted by id so that serial, joblib and Dask runs write identical tables
-            shapes = shapes.sort_values("id", kind="stable").reset_index(drop=True)
-            spectra = spectra.sort_values(["shape", "chi", "i"], kind="stable").reset_index(
-                drop=True)
-            failures = failures.sort_values("id", kind="stable").reset_index(drop=True)
-            store.write(shapes, spectra, failures)
-            store.write_manifest(params, dataset_label,
-                                 {"shapes": len(shapes), "failures": len(failures)})
+            sh = sh.sort_values("id", kind="stable").reset_index(drop=True)
+            sp = sp.sort_values(["shape", "chi", "i"], kind="stable").reset_index(drop=True)
+            fa = fa.sort_values("id", kind="stable").reset_index(drop=True)
+            store.write(sh, sp, fa)
+            store.write_manifest(params, dataset_label, {"shapes": len(sh), "failures": len(fa)})
+            shapes, spectra, failures = sh, sp, fa
 
         flush([], [], [])  # commit the synchronisation (renames, removals) before computing
         by_key = {rec.id: rec for rec in todo}
@@ -319,7 +447,7 @@ def build_index(
         last = time.monotonic()
         done = 0
         try:
-            for res in _results(tasks, params.as_dict(), jobs, scheduler):
+            for res in _results(tasks, params.as_dict(), jobs, scheduler, compute):
                 rec = by_key[res["key"]]
                 base = {"id": rec.id, "path": rec.path, "sha256": rec.sha256}
                 if res["ok"]:

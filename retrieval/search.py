@@ -234,6 +234,7 @@ class ShapeIndex:
         # ranked is stored only where all bundles were computed; beyond max_beta both
         # multi-bundle columns fall back to the trivial descriptor (see the shapes' note)
         col = col.where(col.notna(), shapes["descriptor_trivial"])
+        _check_shapes(store.table_path("shapes"), shapes, col, params.k)
         if group_by_beta is None:
             group_by_beta = descriptor != "trivial"
         self = cls(metric=metric, group_by_beta=group_by_beta, common_length=params.k)
@@ -312,6 +313,26 @@ class ShapeIndex:
         ]
         return {"query": str(mesh), "index": self.folder_,
                 "descriptor": self.describe(table.attrs["beta"]), "results": results}
+
+
+def _check_shapes(path, shapes: pd.DataFrame, col: pd.Series, k: int) -> None:
+    """Refuse a shapes table whose types are right but whose values cannot be searched."""
+    for name in ("id", "beta"):
+        if shapes[name].isna().any():
+            raise IndexStoreError(f"{path}: damaged table, column {name} has null values")
+    if not shapes["id"].is_unique:
+        dup = shapes["id"][shapes["id"].duplicated()].iloc[0]
+        raise IndexStoreError(f"{path}: damaged table, shape {dup!r} appears more than once")
+    for sid, value in zip(shapes["id"], col, strict=True):
+        if value is None or (not isinstance(value, np.ndarray) and pd.isna(value)):
+            raise IndexStoreError(f"{path}: damaged table, shape {sid!r} has no descriptor")
+        value = np.asarray(value, dtype=np.float64)
+        if len(value) < k or not np.all(np.isfinite(value)):
+            raise IndexStoreError(
+                f"{path}: damaged table, the descriptor of shape {sid!r} has {len(value)} "
+                f"values{'' if np.all(np.isfinite(value)) else ' with NaN/Inf'}, expected "
+                f"at least k = {k} finite values"
+            )
 
 
 def load_index(folder: str | os.PathLike, descriptor: str | None = None,

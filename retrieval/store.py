@@ -17,13 +17,21 @@ An index folder holds
 Every file is replaced atomically (written to a temporary file in the same folder, then
 ``os.replace``). The shapes table is written last and is the commit record: spectra rows of ids
 that are not in it are ignored on reading, so a crash between two replacements leaves a
-consistent index. No pickle is used anywhere.
+consistent index. Temporaries left by a killed writer are removed by the next lock holder.
+
+Reading trusts nothing in the files: no pickle is used anywhere (the tables are read with
+pyarrow only, and the pandas metadata stored in a Parquet file is dropped before conversion, so
+it cannot select types or reconstruct objects); each table's columns and types must equal its
+schema exactly (an extension type, e.g. a pickled Python object, is a wrong type); pages are
+written with CRC checksums, which are verified on reading. A damaged or tampered file raises
+:class:`IndexStoreError` naming the file and the problem.
 """
 
 from __future__ import annotations
 
 import fcntl
 import json
+import numbers
 import os
 import tempfile
 import time
@@ -119,6 +127,7 @@ class IndexParams:
     largest_component: bool = False
 
     def __post_init__(self):
+        self._check_types()
         if self.descriptor not in DESCRIPTORS:
             raise ValueError(
                 f"unknown descriptor {self.descriptor!r}; choose from {', '.join(DESCRIPTORS)}"
@@ -129,6 +138,29 @@ class IndexParams:
             raise ValueError(f"order must be 1, 2 or 3, got {self.order}")
         if self.max_beta < 0:
             raise ValueError(f"max_beta must be >= 0, got {self.max_beta}")
+        from descriptors.shape_dna import NORMALIZATIONS
+        from descriptors.topology import GENERATOR_METHODS
+
+        if self.normalization not in NORMALIZATIONS:
+            raise ValueError(f"unknown normalization {self.normalization!r}; choose from "
+                             f"{', '.join(NORMALIZATIONS)}")
+        if self.generators not in GENERATOR_METHODS:
+            raise ValueError(f"unknown generators {self.generators!r}; choose from "
+                             f"{', '.join(GENERATOR_METHODS)}")
+
+    def _check_types(self) -> None:
+        # a manifest is user-editable JSON: "k": "50" or "k": 5.5 must be a clear error, not a
+        # TypeError deep inside a comparison
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.type == "int":
+                ok = isinstance(v, numbers.Integral) and not isinstance(v, bool)
+            elif f.type == "bool":
+                ok = isinstance(v, bool)
+            else:
+                ok = isinstance(v, str)
+            if not ok:
+                raise ValueError(f"parameter {f.name} must be of type {f.type}, got {v!r}")
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -163,6 +195,28 @@ def _atomic_write(path: Path, write) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def remove_stale_temporaries(folder: Path) -> list[Path]:
+    """Delete the temporaries of :func:`_atomic_write` left by a killed writer.
+
+    Only the lock holder may call this (another writer's temporaries are live).
+    """
+    gone = []
+    for name in (*TABLES, "manifest"):
+        suffix = "json" if name == "manifest" else "parquet"
+        for tmp in folder.glob(f".{name}.{suffix}.*.tmp"):
+            try:
+                tmp.unlink()
+                gone.append(tmp)
+            except OSError:
+                pass
+    return gone
+
+
+def _short(exc: BaseException) -> str:
+    text = " ".join((str(exc).strip() or type(exc).__name__).split())
+    return text if len(text) <= 200 else text[:197] + "..."
 
 
 def empty_table(name: str) -> pd.DataFrame:
@@ -233,8 +287,17 @@ class IndexStore:
             raise IndexStoreError(f"{self.folder} is not an index (no manifest.json)")
         try:
             doc = json.loads(self.manifest_path.read_text(encoding="utf-8"))
-        except json.JSONDecodeError as exc:
-            raise IndexStoreError(f"{self.manifest_path}: damaged manifest ({exc})") from None
+        except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as exc:
+            raise IndexStoreError(
+                f"{self.manifest_path}: damaged manifest, not valid JSON ({_short(exc)})"
+            ) from None
+        except OSError as exc:
+            raise IndexStoreError(f"{self.manifest_path}: cannot read ({_short(exc)})") from None
+        if not isinstance(doc, dict):
+            raise IndexStoreError(
+                f"{self.manifest_path}: damaged manifest, expected a JSON object, "
+                f"got {type(doc).__name__}"
+            )
         if doc.get("schema") != SCHEMA_VERSION:
             raise IndexStoreError(
                 f"{self.manifest_path}: index schema {doc.get('schema')!r}, "
@@ -243,7 +306,19 @@ class IndexStore:
         return doc
 
     def params(self) -> IndexParams:
-        return IndexParams.from_dict(self.read_manifest()["params"])
+        """The :class:`IndexParams` of the manifest (validated: types and allowed values)."""
+        params = self.read_manifest().get("params")
+        if not isinstance(params, dict):
+            raise IndexStoreError(
+                f"{self.manifest_path}: damaged manifest, 'params' must be an object, "
+                f"got {params!r:.60}"
+            )
+        try:
+            return IndexParams.from_dict(params)
+        except (TypeError, ValueError) as exc:
+            raise IndexStoreError(
+                f"{self.manifest_path}: invalid parameters ({_short(exc)})"
+            ) from None
 
     def write_manifest(self, params: IndexParams, dataset: str | None, counts: dict) -> None:
         created = None
@@ -271,10 +346,57 @@ class IndexStore:
 
     # -- tables -----------------------------------------------------------------------------
     def read_table(self, name: str) -> pd.DataFrame:
+        """Table ``name`` as a DataFrame (empty if the file does not exist).
+
+        Raises
+        ------
+        IndexStoreError
+            The file is not a readable Parquet table (garbage, truncated, checksum mismatch) or
+            its columns or types differ from the schema.
+        """
         path = self.table_path(name)
         if not path.is_file():
             return empty_table(name)
-        return pq.read_table(path, schema=TABLES[name]).to_pandas()
+        schema = TABLES[name]
+        hint = "re-index into a new --out folder"
+        try:
+            pf = pq.ParquetFile(path, page_checksum_verification=True)
+            found = pf.schema_arrow
+        except (pa.ArrowException, OSError, ValueError) as exc:
+            raise IndexStoreError(
+                f"{path}: damaged table, not a readable Parquet file ({_short(exc)}); {hint}"
+            ) from None
+        try:
+            return self._read_checked(path, pf, found, schema, hint)
+        finally:
+            pf.close()
+
+    @staticmethod
+    def _read_checked(path, pf, found, schema, hint) -> pd.DataFrame:
+        missing = [n for n in schema.names if n not in found.names]
+        extra = [n for n in found.names if n not in schema.names]
+        if missing or extra:
+            what = (f"missing column(s) {', '.join(missing)}" if missing
+                    else f"unexpected column(s) {', '.join(extra)}")
+            raise IndexStoreError(f"{path}: damaged table, {what}; {hint}")
+        for want in schema:
+            got = found.field(want.name)
+            ext = (got.metadata or {}).get(b"ARROW:extension:name")
+            if got.type != want.type or ext is not None:
+                kind = f"extension type {ext.decode(errors='replace')!r}" if ext else got.type
+                raise IndexStoreError(
+                    f"{path}: damaged table, column {want.name} has type {kind}, expected "
+                    f"{want.type}; {hint}"
+                )
+        try:
+            table = pf.read(columns=list(schema.names))
+        except (pa.ArrowException, OSError, ValueError) as exc:
+            raise IndexStoreError(
+                f"{path}: damaged table, cannot read its data ({_short(exc)}); {hint}"
+            ) from None
+        # drop the stored pandas metadata: conversion follows the schema only
+        table = pa.Table.from_arrays(table.columns, schema=schema)
+        return table.to_pandas()
 
     def write_table(self, name: str, df: pd.DataFrame) -> None:
         schema = TABLES[name]
@@ -282,7 +404,7 @@ class IndexStore:
         table = pa.Table.from_pandas(df, schema=schema, preserve_index=False)
 
         def write(tmp):
-            pq.write_table(table, tmp)
+            pq.write_table(table, tmp, write_page_checksum=True)
 
         self.folder.mkdir(parents=True, exist_ok=True)
         _atomic_write(self.table_path(name), write)
