@@ -20,7 +20,15 @@ def write_json(doc: dict, target: str) -> None:
 
 
 def write_text_atomic(path: Path, text: str) -> None:
-    """Write a text file through a temporary file in the same folder and an atomic rename."""
+    """Write a text file through a temporary file in the same folder and an atomic rename.
+
+    Targets that exist and are not regular files (``/dev/null``, a FIFO, ``/dev/stdout``) are
+    written in place: renaming over them would replace the device by a file.
+    """
+    if path.exists() and not path.is_file():
+        with open(path, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        return
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:

@@ -103,3 +103,20 @@ def test_process_exit_code(torus_file):
     )
     assert r.returncode == 1 and r.stderr.startswith("error:") and r.stdout == ""
     assert np.isfinite(1.0)
+
+
+def test_json_to_a_device_writes_in_place(torus_file, tmp_path):
+    import os
+    import stat
+
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    import threading
+
+    got = {}
+    reader = threading.Thread(target=lambda: got.setdefault("text", fifo.read_text()))
+    reader.start()
+    assert main(["spectrum", str(torus_file), "--k", "3", "--json", str(fifo)]) == 0
+    reader.join(timeout=30)
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)  # still a pipe, not replaced by a file
+    assert json.loads(got["text"])["k"] == 3
