@@ -1,41 +1,143 @@
-"""``bundledna demo --out DIR``: the main job on shapes the project generates itself."""
+"""``bundledna demo --out DIR``: the main job on shapes the project generates itself.
+
+Generates a small labelled dataset, indexes it in parallel, runs the retrieval study and the
+deformation-sensitivity experiment at a reduced size, the validation table and Figs. 7 and 9,
+and writes
+``DIR/report.html`` (one page: tables, figures, and sentences generated from the numbers).
+"""
 
 from __future__ import annotations
 
 import sys
+import time
 from pathlib import Path
-
-from ..output import write_json
 
 
 def register(sub) -> None:
     p = sub.add_parser(
         "demo",
-        help="run the main job on a generated dataset",
-        description="Generate shapes, compute their bundle spectra and write the results.",
+        help="run the main job on a generated dataset and write DIR/report.html",
+        description="Generate a labelled dataset, index it in parallel, run the retrieval study "
+        "(libigl baseline vs trivial vs multi-bundle Shape-DNA), the deformation-sensitivity "
+        "experiment and the validation table at a reduced size (a few minutes on 2 cores), and "
+        "write DIR/report.html. Progress on stderr.",
     )
     p.add_argument("--out", default="demo-output", help="output folder (default demo-output)")
+    p.add_argument("--jobs", type=int, default=2, help="indexing processes (default 2)")
+    p.add_argument(
+        "--frames", type=int, default=20, help="frames of the deformation sequences (default 20)"
+    )
+    p.add_argument("--seed", type=int, default=0, help="dataset seed (default 0)")
+    p.add_argument(
+        "--tiny",
+        action="store_true",
+        help="smallest run (for tests): two torus classes, genus 1 only, 4 frames, "
+        "no validation table",
+    )
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
-    import igl
+def _say(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
 
-    from descriptors.spectra import bundle_spectra
-    from experiments.shapes import torus_of_revolution
+
+def run(args) -> int:
+    if args.jobs == 0 or args.jobs < -1:
+        raise ValueError(f"--jobs must be positive or -1, got {args.jobs}")
+    if args.frames < 2:
+        raise ValueError(f"--frames must be at least 2, got {args.frames}")
+    from experiments import retrieval_study
+    from experiments.datasets import write_dataset
+    from experiments.figures import fig7_spectra, fig9_boundary, validation_table
+    from experiments.report import build_report, write_json
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    V, F = torus_of_revolution(1.0, 0.4, 90, 36)
-    mesh = out / "torus.off"
-    igl.write_triangle_mesh(str(mesh), V, F)
-    spectra = bundle_spectra(V, F, k=20, order=2)
-    doc = spectra.as_dict(path=str(mesh))
-    write_json(doc, str(out / "torus_spectrum.json"))
-    print(f"torus of revolution R=1, r=0.4: {len(V)} vertices, beta {spectra.problem.beta}",
-          file=sys.stderr)
-    for b in spectra.bundles:
-        print(f"  chi={b.chi}: " + " ".join(f"{x:.4f}" for x in b.eigenvalues[:6]),
-              file=sys.stderr)
-    print(f"wrote {out / 'torus_spectrum.json'}", file=sys.stderr)
+    t0 = time.perf_counter()
+    timings = {}
+    _say(f"demo: writing to {out}")
+    manifest = write_dataset(
+        out / "retrieval" / "dataset",
+        quick=True,
+        seed=args.seed,
+        members=3 if args.tiny else None,
+        classes=("torus_r30", "torus_r34") if args.tiny else None,
+    )
+    timings["dataset"] = time.perf_counter() - t0
+    t = time.perf_counter()
+    retrieval_study.run_study(
+        manifest,
+        out / "retrieval",
+        k_max=10 if args.tiny else 20,
+        jobs=args.jobs,
+        seed=args.seed,
+        name="generated",
+        progress=_say,
+    )
+    timings["retrieval"] = time.perf_counter() - t
+    t = time.perf_counter()
+    frames = 4 if args.tiny else args.frames
+    _run_deformation(out / "deformation", frames, tiny=args.tiny)
+    timings["deformation"] = time.perf_counter() - t
+    if not args.tiny:
+        t = time.perf_counter()
+        validation_table(out / "figures", quick=True)
+        timings["validation"] = time.perf_counter() - t
+        t = time.perf_counter()
+        _say("demo: Fig. 7 (all 16 spectra of a genus-2 surface), Fig. 9 (Dirichlet vs Neumann)")
+        fig7_spectra(out / "figures", quick=True)
+        fig9_boundary(out / "figures", quick=True)
+        timings["figures"] = time.perf_counter() - t
+    total = time.perf_counter() - t0
+    timings["total"] = total
+    write_json(
+        out / "demo_timings.json",
+        {"seconds": timings},
+        {"jobs": args.jobs, "frames": frames, "seed": args.seed, "tiny": args.tiny},
+    )
+    report = build_report(
+        out,
+        title="bundledna demo: bundle spectra, retrieval and deformation sensitivity",
+        seconds=total,
+    )
+    _say(
+        f"demo: done in {total:.0f} s ("
+        + ", ".join(f"{k} {v:.0f} s" for k, v in timings.items() if k != "total")
+        + f"); open {report}"
+    )
     return 0
+
+
+def _run_deformation(out: Path, frames: int, tiny: bool) -> None:
+    from experiments import deformation as D
+
+    if tiny:
+        cases = [D.genus_case(1, 12)]
+        cfg = dict(k=10, n_noise=6, n_remesh=2)
+    else:
+        cases = [D.genus_case(1, 16), D.genus_case(2, 12)]
+        cfg = dict(k=20, n_noise=20, n_remesh=10)
+    for case in cases:
+        params = {
+            "case": case.name,
+            "description": case.description,
+            "frames": frames,
+            "demo": True,
+            "tiny": tiny,
+            "noise_sigma": 0.1,
+            "order": 1,
+            "normalization": "area",
+            "k_grid": list(D.K_GRID),
+            "metrics": list(D.METRICS),
+            "detect": D.DETECT,
+            "vertices": int(len(case.V)),
+            **cfg,
+        }
+        _say(f"deformation {case.name}: {len(case.V)} vertices, {frames} frames")
+        res = D.run_case(case, n_frames=frames, progress=None, **cfg)
+        doc = D.write_outputs(res, out, params, case=case)
+        v = doc["verdict"]
+        _say(
+            f"deformation {case.name}: most responsive χ={v['most_responsive']} "
+            f"(flips around the tube: {v['most_responsive_flips_tube']}), {res.seconds:.0f} s"
+        )

@@ -49,8 +49,8 @@ def run(args) -> int:
     max_beta = MAX_ALL_BETA if args.max_beta is None else args.max_beta
     chis = select_bundles(args.bundles, info.beta, max_beta)
     print(
-        f"{display_path(args.mesh)}: {info.vertices} vertices, {info.faces} faces, genus {info.genus}, "
-        f"{info.boundary_loops} boundary loops, beta {info.beta}; "
+        f"{display_path(args.mesh)}: {info.vertices} vertices, {info.faces} faces, "
+        f"genus {info.genus}, {info.boundary_loops} boundary loops, beta {info.beta}; "
         f"{len(chis)} bundle(s), P{args.order}, k={args.k}",
         file=sys.stderr,
     )

@@ -1,0 +1,67 @@
+"""``bundledna experiment NAME --out DIR``: the paper's experiments and figures.
+
+NAME is one of ``deformation`` (seed §4.1.3, Fig. 6), ``figures`` (Figs. 5, 7, 8, 9 and the
+validation table), ``retrieval`` (the retrieval study) and ``dataset`` (write the generated
+labelled dataset only). Progress goes to stderr; every number is written next to its figure.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+NAMES = ("deformation", "figures", "retrieval", "dataset")
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "experiment",
+        help="run one of the paper's experiments",
+        description="Run an experiment and write its figures (PNG) and raw numbers (CSV/JSON) "
+        "to --out. deformation: spectral curves and sensitivity of every bundle while one handle "
+        "thickens; figures: the paper's figures and the validation table; retrieval: baseline "
+        "vs trivial vs multi-bundle Shape-DNA on a generated dataset; dataset: write the dataset.",
+    )
+    p.add_argument("name", choices=NAMES, help="which experiment")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--frames", type=int, default=30, help="deformation: frames (default 30)")
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="small meshes and fewer eigenvalues (minutes instead of tens of minutes)",
+    )
+    p.add_argument(
+        "--no-shared",
+        action="store_true",
+        help="do not use ../shared/data/meshes even when present",
+    )
+    p.add_argument("--jobs", type=int, default=2, help="retrieval: indexing processes (default 2)")
+    p.add_argument("--seed", type=int, default=0, help="dataset seed (default 0)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    out = Path(args.out)
+    if args.frames < 2:
+        raise ValueError(f"--frames must be at least 2, got {args.frames}")
+    if args.jobs == 0 or args.jobs < -1:
+        raise ValueError(f"--jobs must be positive or -1, got {args.jobs}")
+    out.mkdir(parents=True, exist_ok=True)
+    if args.name == "deformation":
+        from experiments.deformation import main
+
+        main(out, frames=args.frames, quick=args.quick, kitten=False if args.no_shared else None)
+    elif args.name == "figures":
+        from experiments.figures import main
+
+        main(out, quick=args.quick, shared=not args.no_shared)
+    elif args.name == "retrieval":
+        from experiments.retrieval_study import main
+
+        main(out, quick=args.quick, jobs=args.jobs, seed=args.seed, shared=not args.no_shared)
+    else:
+        from experiments.datasets import write_dataset
+
+        write_dataset(out, quick=args.quick, seed=args.seed)
+    print(f"wrote {out}", file=sys.stderr)
+    return 0

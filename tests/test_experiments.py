@@ -1,0 +1,173 @@
+"""Quick modes of the experiments: files written, numbers sane."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from bundledna.cli import main as cli_main
+from descriptors.spectra import prepare, solve_bundles
+from experiments import deformation as D
+from experiments.shapes import genus_surface, torus_loops, torus_of_revolution
+
+
+@pytest.fixture(scope="module")
+def genus1_case():
+    return D.genus_case(1, 14)
+
+
+def test_thickening_frames_start_at_frame_one_and_grow_inside_the_bump(genus1_case):
+    c = genus1_case
+    frames = D.thickening_frames(c.V, c.F, c.center, c.radius, c.amount, 5)
+    assert np.array_equal(frames[0], c.V)
+    disp = [np.linalg.norm(f - c.V, axis=1) for f in frames]
+    outside = np.linalg.norm(c.V - c.center, axis=1) >= c.radius
+    assert all(np.all(d[outside] == 0) for d in disp)
+    assert np.all(np.diff([d.max() for d in disp]) > 0)
+    w = D.bump_weights(c.V, c.center, c.radius)
+    assert disp[-1].max() == pytest.approx(c.amount * w.max(), rel=1e-6)
+
+
+def test_reference_loops_are_nontrivial_and_independent(genus1_case):
+    c = genus1_case
+    p = prepare(c.V, c.F)
+    s = solve_bundles(p, 2)
+    tube = [D.holonomies(p, b.transition, [c.tube_loop])[0] for b in s.bundles]
+    along = [D.holonomies(p, b.transition, [c.along_loop])[0] for b in s.bundles]
+    # the two loops form a basis of H_1: the four bundles have four distinct signatures
+    assert len(set(zip(tube, along, strict=True))) == 4
+    assert sorted(tube) == [-1, -1, 1, 1]
+
+
+def test_transfer_loop_keeps_the_homology_class():
+    V, F = torus_of_revolution(1.0, 0.4, 30, 12)
+    from experiments.shapes import remesh
+
+    V2, F2 = remesh(V, F, seed=3)
+    par, mer = torus_loops(30, 12)
+    p1, p2 = prepare(V, F), prepare(V2, F2)
+    s1, s2 = solve_bundles(p1, 2), solve_bundles(p2, 2)
+    loops2 = [D.transfer_loop(V, lp, p2.V, p2.F) for lp in (par, mer)]
+    sig1 = sorted(D.holonomies(p1, b.transition, [par, mer]) for b in s1.bundles)
+    sig2 = sorted(D.holonomies(p2, b.transition, loops2) for b in s2.bundles)
+    assert sig1 == sig2 == sorted([(1, 1), (1, -1), (-1, 1), (-1, -1)])
+
+
+def test_deformation_quick_run_writes_sane_files(genus1_case, tmp_path):
+    res = D.run_case(genus1_case, n_frames=6, k=10, n_noise=6, n_remesh=2)
+    for name, snr in res.snr_noise.items():
+        assert snr[0] == 0.0, name  # frame 1 is the reference
+        assert np.all(np.isfinite(snr)) and np.all(snr >= 0)
+    for chi, E in res.eigenvalues.items():
+        assert E.shape == (6, 10)
+        # spectral curves are continuous: small relative steps between consecutive frames
+        assert np.max(np.abs(np.diff(E, axis=0)) / E[:-1]) < 0.1, chi
+    assert res.remeshes_used == 2
+    doc = D.write_outputs(res, tmp_path, {"test": True})
+    for f in doc["files"].values():
+        assert (tmp_path / f).stat().st_size > 0
+    saved = json.loads((tmp_path / "genus1.json").read_text())
+    assert saved["versions"]["numpy"] == np.__version__
+    assert set(saved["verdict"]["ranking"]) == set(res.chis)
+    csv = pd.read_csv(tmp_path / "genus1_eigenvalues.csv", dtype={"chi": str})
+    assert len(csv) == 4 * 6 * 10
+
+
+def test_cotan_baseline_equals_trivial_p1_spectrum():
+    from experiments.retrieval_study import cotan_spectrum
+
+    V, F = genus_surface(1, 14)
+    lam_b, area = cotan_spectrum(V, F, 12)
+    p = prepare(V, F, order=1)
+    lam = solve_bundles(p, 12, bundles="trivial").bundles[0].eigenvalues
+    assert area == pytest.approx(p.info.area, rel=1e-12)
+    np.testing.assert_allclose(lam_b[1:], lam[1:], rtol=1e-8)
+    assert abs(lam_b[0]) < 1e-8
+
+
+def test_validation_table_quick_converges_at_the_theoretical_rates(tmp_path):
+    from experiments.figures import validation_table
+
+    df = validation_table(tmp_path, quick=True, k=10)
+    assert (tmp_path / "validation.csv").is_file() and (tmp_path / "validation.md").is_file()
+    assert (tmp_path / "validation.png").stat().st_size > 0
+    flat = df[~df["shape"].str.contains("revolution")].dropna(subset=["rate"])
+    for order in (1, 2, 3):
+        rates = flat[flat["order"] == order]["rate"]
+        assert rates.min() > 2 * order - 0.8, (order, rates.tolist())
+    finest = flat.groupby(["shape", "order"]).tail(1)
+    bounds = {1: 0.2, 2: 5e-3, 3: 5e-5}  # 12-cell grids, first 10 eigenvalues
+    for row in finest.itertuples():
+        assert row.max_rel_error < bounds[row.order], (row.shape, row.order)
+    torus = df[df["shape"].str.contains("revolution")].dropna(subset=["rate"])
+    assert torus["rate"].between(1.5, 2.5).all()  # polyhedral geometry: O(h^2) at every order
+
+
+def test_dataset_is_deterministic_under_the_seed(tmp_path):
+    from experiments.datasets import write_dataset
+
+    kw = dict(quick=True, members=2, classes=("torus_r30", "g2_plain"))
+    m1 = write_dataset(tmp_path / "a", seed=5, **kw)
+    write_dataset(tmp_path / "b", seed=5, **kw)
+    write_dataset(tmp_path / "c", seed=6, **kw)
+    rows = pd.read_csv(m1)
+    assert len(rows) == 4 and set(rows["label"]) == {"torus_r30", "g2_plain"}
+    for rel in rows["path"]:
+        assert (tmp_path / "a" / rel).read_bytes() == (tmp_path / "b" / rel).read_bytes()
+    assert any(
+        (tmp_path / "a" / rel).read_bytes() != (tmp_path / "c" / rel).read_bytes()
+        for rel in rows["path"]
+    )
+
+
+def test_retrieval_study_tiny(tmp_path):
+    from experiments.datasets import write_dataset
+    from experiments.retrieval_study import run_study
+
+    m = write_dataset(
+        tmp_path / "ds", quick=True, members=3, classes=("torus_r30", "torus_r34", "ring_stretched")
+    )
+    doc = run_study(m, tmp_path / "out", k_max=10, jobs=1, name="tiny")
+    assert [r["descriptor"] for r in doc["table"]] == ["baseline", "trivial", "pooled", "ranked"]
+    for r in doc["table"]:
+        for m_ in ("NN", "FT", "ST", "E", "DCG", "mAP"):
+            assert 0 <= r[f"{m_}_lo"] <= r[m_] <= r[f"{m_}_hi"] <= 1
+    assert doc["baseline_vs_trivial_max_rel_diff"] < 1e-8
+    assert doc["queries"] == 9
+    for f in doc["files"].values():
+        assert (tmp_path / "out" / f).stat().st_size > 0
+
+
+def test_bootstrap_interval_contains_the_mean_and_shrinks():
+    from experiments.retrieval_study import bootstrap_ci
+
+    rng = np.random.default_rng(0)
+    small = rng.uniform(size=20)
+    big = rng.uniform(size=2000)
+    m, lo, hi = bootstrap_ci(small)
+    M, LO, HI = bootstrap_ci(big)
+    assert lo <= m <= hi and LO <= M <= HI
+    assert HI - LO < (hi - lo) / 3
+
+
+def test_experiment_cli_rejects_bad_options(tmp_path, capsys):
+    assert cli_main(["experiment", "deformation", "--out", str(tmp_path), "--frames", "1"]) == 1
+    assert capsys.readouterr().err.startswith("error: ")
+    assert cli_main(["experiment", "--help"]) == 0
+    assert "deformation" in capsys.readouterr().out
+    assert cli_main(["experiment", "nonsense", "--out", str(tmp_path)]) == 1
+
+
+@pytest.mark.slow
+def test_figures_quick(tmp_path):
+    from experiments.figures import fig7_spectra, fig9_boundary
+
+    doc = fig7_spectra(tmp_path, quick=True, k=10)
+    assert doc["distinct_spectra"] >= 6  # 16 bundles, symmetric shape: some coincide
+    assert (tmp_path / "fig7_spectra.png").stat().st_size > 0
+    doc = fig9_boundary(tmp_path, quick=True, shared=False, k=6)
+    assert doc["dirichlet_above_neumann"]
+    assert (tmp_path / "fig9_eigenfunctions.png").stat().st_size > 0
