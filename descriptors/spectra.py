@@ -10,7 +10,7 @@ from __future__ import annotations
 import logging
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -259,8 +259,13 @@ def solve_bundle(
     k: int,
     shift: float | None = None,
     factorization: str = "auto",
+    **eigen_options,
 ) -> BundleSpectrum:
-    """Eigenpairs of one bundle of a prepared mesh."""
+    """Eigenpairs of one bundle of a prepared mesh.
+
+    ``eigen_options`` go to :func:`descriptors.eigen.eigensolve` (``method``, ``block``,
+    ``ncv``, ``tol``, ``maxiter``, ``X0`` warm start in the bundle's gauge, ...).
+    """
     S = transition_set(problem.generators, chi)
     A, B = problem.discretization.matrices(S)
     n = problem.discretization.n_dofs
@@ -269,7 +274,10 @@ def solve_bundle(
         keep = np.setdiff1d(np.arange(n), problem.dirichlet_dofs)
         A, B = A[keep][:, keep], B[keep][:, keep]
     sigma = default_shift(problem) if shift is None else shift
-    res = eigensolve(A, B, k, sigma, factorization=factorization)
+    X0 = eigen_options.pop("X0", None)
+    if X0 is not None and keep is not None:
+        X0 = np.asarray(X0)[keep]
+    res = eigensolve(A, B, k, sigma, factorization=factorization, X0=X0, **eigen_options)
     X = res.eigenvectors
     if keep is not None:
         full = np.zeros((n, X.shape[1]))
@@ -294,6 +302,10 @@ def solve_bundles(
     factorization: str = "auto",
     max_beta: int = MAX_ALL_BETA,
     progress=None,
+    workers: int = 1,
+    warm_start: Spectra | None = None,
+    keep_eigenvectors: bool = True,
+    **eigen_options,
 ) -> Spectra:
     """Spectra of the selected bundles of a prepared mesh.
 
@@ -310,17 +322,46 @@ def solve_bundles(
         Largest beta for which ``"all"`` is accepted.
     progress : callable, optional
         Called as ``progress(i, n, chi)`` before each bundle.
+    workers : int
+        Bundles solved at the same time in threads (CHOLMOD and BLAS release the GIL). Keep
+        BLAS single-threaded (``OPENBLAS_NUM_THREADS=1``) when using more than one.
+    warm_start : Spectra, optional
+        Spectra of a nearby problem with the same connectivity and generators (e.g. the
+        previous frame of a deformation): its eigenvectors start the block eigensolver.
+    keep_eigenvectors : bool
+        ``False``: drop each bundle's eigenvectors once it is solved (``eigenvectors`` is then
+        ``None``), so peak memory is that of one bundle instead of growing by n·k·8 bytes
+        per bundle (at 200k vertices, k = 50: 80 MB per bundle, 1.3 GB for 16 bundles).
+    **eigen_options
+        Passed to :func:`descriptors.eigen.eigensolve` (``method``, ``block``, ``ncv``, ...).
 
     Returns
     -------
     Spectra
     """
     chis = select_bundles(bundles, problem.beta, max_beta)
-    out = []
-    for i, chi in enumerate(chis):
+
+    def one(i: int, chi: str) -> BundleSpectrum:
         if progress is not None:
             progress(i, len(chis), chi)
-        out.append(solve_bundle(problem, chi, k, shift, factorization))
+        opts = dict(eigen_options)
+        if warm_start is not None:
+            try:
+                opts["X0"] = warm_start.bundle(chi).eigenvectors
+            except KeyError:
+                pass
+        b = solve_bundle(problem, chi, k, shift, factorization, **opts)
+        if not keep_eigenvectors:
+            b = replace(b, eigenvectors=None, solver=replace(b.solver, eigenvectors=None))
+        return b
+
+    if workers <= 1 or len(chis) == 1:
+        out = [one(i, chi) for i, chi in enumerate(chis)]
+    else:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            out = list(pool.map(one, range(len(chis)), chis))
     return Spectra(problem, k, tuple(out))
 
 

@@ -1,0 +1,151 @@
+"""One timed benchmark task in a fresh process: ``python -m experiments.bench.worker TASK_JSON``.
+
+Prints one JSON line with the eigenvalues and in-process timings on stdout.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+
+T_START = time.perf_counter()
+
+
+def _mesh(task):
+    import numpy as np
+
+    from experiments.bench.meshes import load_cached
+
+    if task["mesh"].endswith(".npz"):
+        with np.load(task["mesh"], allow_pickle=False) as z:
+            return z["V"], z["F"], (z["L"] if "L" in z.files else None)
+    V, F = load_cached(task["mesh"])
+    return V, F, None
+
+
+def run_lapy(task) -> dict:
+    import numpy as np
+    from lapy import Solver, TriaMesh
+
+    V, F, _ = _mesh(task)
+    if task.get("validate", True):
+        from descriptors.mesh import validate_mesh
+
+        V, F, _ = validate_mesh(V, F)  # same cleaned mesh as bundledna sees
+    t0 = time.perf_counter()
+    mesh = TriaMesh(np.asarray(V, np.float64), np.asarray(F, np.int64))
+    solver = Solver(mesh, lump=False, use_cholmod=True)
+    t1 = time.perf_counter()
+    evals, _ = solver.eigs(k=task["k"])
+    t2 = time.perf_counter()
+    return {"eigenvalues": [np.sort(evals).tolist()], "t_setup": t1 - t0, "t_solve": t2 - t1}
+
+
+def run_bundledna(task) -> dict:
+    from descriptors.spectra import prepare, solve_bundles
+    from descriptors.topology import TopologyError
+
+    V, F, L = _mesh(task)
+    t0 = time.perf_counter()
+    gen = task.get("generators", "shortest")
+    try:
+        problem = prepare(V, F, task.get("order", 1), lengths=L, generators=gen)
+    except TopologyError:
+        # shortest-path tree-cotree failed on some large meshes (reported); BFS trees give
+        # the same spectra (they only change the representatives of the classes)
+        gen = "bfs"
+        problem = prepare(V, F, task.get("order", 1), lengths=L, generators=gen)
+    t1 = time.perf_counter()
+    opts = {
+        k: task[k] for k in ("method", "block", "ncv", "workers", "keep_eigenvectors") if k in task
+    }
+    s = solve_bundles(problem, task["k"], task.get("bundles", "trivial"), **opts)
+    t2 = time.perf_counter()
+    out = {
+        "eigenvalues": [b.eigenvalues.tolist() for b in s.bundles],
+        "chis": [b.chi for b in s.bundles],
+        "max_residual": max(float(b.residuals.max()) for b in s.bundles),
+        "solves": sum(b.solver.solves for b in s.bundles),
+        "n_dofs": problem.discretization.n_dofs,
+        "beta": problem.beta,
+        "generators": gen,
+        "t_setup": t1 - t0,
+        "t_solve": t2 - t1,
+    }
+    if task.get("warm"):
+        # a deformation frame: bend slightly, same connectivity, generators and gauge
+        from experiments.shapes import bend
+
+        V2 = bend(problem.V, 0.05)
+        p2 = prepare(V2, problem.F, problem.order, generators=gen)
+        t3 = time.perf_counter()
+        cold = solve_bundles(p2, task["k"], task.get("bundles", "trivial"), **opts)
+        t4 = time.perf_counter()
+        warm = solve_bundles(p2, task["k"], task.get("bundles", "trivial"), warm_start=s, **opts)
+        t5 = time.perf_counter()
+        import numpy as np
+
+        out["t_cold"], out["t_warm"] = t4 - t3, t5 - t4
+        out["warm_diff"] = max(
+            float(np.max(np.abs(a.eigenvalues - b.eigenvalues) / np.abs(a.eigenvalues).max()))
+            for a, b in zip(cold.bundles, warm.bundles, strict=True)
+        )
+        out["solves_cold"] = sum(b.solver.solves for b in cold.bundles)
+        out["solves_warm"] = sum(b.solver.solves for b in warm.bundles)
+    return out
+
+
+def run_assembly(task) -> dict:
+    from descriptors.fem import discretize
+    from descriptors.mesh import validate_mesh
+    from descriptors.topology import edge_topology
+
+    V, F, _ = _mesh(task)
+    V, F, _ = validate_mesh(V, F)
+    from descriptors.mesh import edge_lengths
+
+    L = edge_lengths(V, F)
+    t0 = time.perf_counter()
+    topo = edge_topology(F)
+    t1 = time.perf_counter()
+    d = discretize(F, L, task["order"], topo)
+    t2 = time.perf_counter()
+    A, B = d.matrices(None)
+    return {
+        "t_topology": t1 - t0,
+        "t_discretize": t2 - t1,
+        "n_dofs": d.n_dofs,
+        "nnz": int(A.nnz),
+        "eigenvalues": [],
+    }
+
+
+def _vm_hwm_mib() -> float | None:
+    """This process's peak RSS (VmHWM) in MiB.
+
+    Unlike ``ru_maxrss`` seen by the parent, it is not floored at the parent's RSS (Linux
+    carries the pre-exec, forked-from-parent high-water mark into ``ru_maxrss``).
+    """
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return None
+
+
+def main() -> int:
+    task = json.loads(sys.argv[1])
+    fn = {"lapy": run_lapy, "bundledna": run_bundledna, "assembly": run_assembly}[task["tool"]]
+    out = fn(task)
+    out["t_in_process"] = time.perf_counter() - T_START
+    out["hwm_mib"] = _vm_hwm_mib()
+    sys.stdout.write(json.dumps(out) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

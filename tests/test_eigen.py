@@ -1,0 +1,193 @@
+"""Every eigensolver variant against plain shift-invert (ARPACK + CHOLMOD) and dense LAPACK."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+from descriptors import eigen
+from descriptors.eigen import EigenSolverError, eigensolve
+from descriptors.spectra import default_shift, prepare, solve_bundles
+from descriptors.topology import transition_set
+from experiments.shapes import flat_torus, torus_of_revolution
+
+K = 20
+
+
+def rel(a, b):
+    """Relative difference, a zero eigenvalue measured on the scale of the largest."""
+    a, b = np.asarray(a), np.asarray(b)
+    top = np.abs(a).max()
+    scale = np.where(np.abs(a) > 1e-8 * top, np.abs(a), top)
+    return float(np.max(np.abs(a - b) / scale))
+
+
+@pytest.fixture(scope="module")
+def torus():
+    V, F = torus_of_revolution(1.0, 0.4, 48, 20)  # 960 dofs
+    p = prepare(V, F, 1)
+    out = {}
+    for chi in ("00", "10", "11"):
+        A, B = p.discretization.matrices(transition_set(p.generators, chi))
+        out[chi] = (A, B)
+    return p, out
+
+
+@pytest.fixture(scope="module")
+def reference(torus):
+    p, mats = torus
+    sig = default_shift(p)
+    ref = {}
+    for chi, (A, B) in mats.items():
+        lam = sla.eigh(A.toarray(), B.toarray(), subset_by_index=[0, K - 1], eigvals_only=True)
+        ref[chi] = (lam, eigensolve(A, B, K, sig, method="arpack", factorization="cholmod"))
+    return sig, ref
+
+
+@pytest.mark.parametrize("chi", ["00", "10", "11"])
+@pytest.mark.parametrize(
+    "opts",
+    [
+        {"method": "arpack"},
+        {"method": "block"},
+        {"method": "block", "block": 4},
+        {"method": "block", "block": 16},
+        {"method": "block", "ncv": 2 * K + 8},  # forces thick restarts
+        {"method": "block", "factorization": "superlu"},
+        {"method": "arpack", "factorization": "superlu"},
+    ],
+)
+def test_variants_match_shift_invert_and_dense(torus, reference, chi, opts):
+    _, mats = torus
+    sig, ref = reference
+    A, B = mats[chi]
+    dense, si = ref[chi]
+    r = eigensolve(A, B, K, sig, **opts)
+    assert rel(si.eigenvalues, r.eigenvalues) < 1e-8
+    assert rel(dense, r.eigenvalues) < 1e-8
+    assert r.residuals.max() < 1e-8
+    # B-orthonormal eigenvectors
+    G = r.eigenvectors.T @ (B @ r.eigenvectors)
+    assert np.abs(G - np.eye(K)).max() < 1e-8
+    if opts.get("factorization") == "superlu":
+        assert r.factorization == "superlu"
+
+
+def test_restart_path_is_taken_and_agrees(torus, reference):
+    _, mats = torus
+    sig, ref = reference
+    A, B = mats["10"]
+    solves = []
+
+    def counting(R):
+        solves.append(R.shape[1])
+        return fac.solve(R)
+
+    fac = eigen._factor((A - sig * B).tocsc(), "cholmod")
+    theta, X, steps = eigen.block_krylov_schur(B, counting, K, block=4, ncv=K + 8)
+    lam = np.sort(sig + 1.0 / theta)
+    assert sum(solves) > K + 8  # more columns than fit in the basis: it restarted
+    assert rel(ref["10"][1].eigenvalues, lam) < 1e-8
+
+
+def test_multiplicity_eight_on_square_flat_torus():
+    # square flat torus: λ = 4π²(m² + n²) has multiplicity up to 8 (m, n = ±1, ±2)
+    V, F, L = flat_torus(1.0, 1.0, 30, 30)
+    p = prepare(V, F, 1, lengths=L)
+    A, B = p.discretization.matrices(None)
+    sig = default_shift(p)
+    dense = sla.eigh(A.toarray(), B.toarray(), subset_by_index=[0, 29], eigvals_only=True)
+    r = eigensolve(A, B, 30, sig, method="block", block=8)
+    assert rel(dense, r.eigenvalues) < 1e-8
+
+
+def test_warm_start_same_eigenvalues(torus, reference):
+    _, mats = torus
+    sig, ref = reference
+    A, B = mats["11"]
+    cold = ref["11"][1]
+    rng = np.random.default_rng(3)
+    X0 = cold.eigenvectors + 1e-3 * rng.standard_normal(cold.eigenvectors.shape)
+    warm = eigensolve(A, B, K, sig, method="block", X0=X0)
+    assert rel(cold.eigenvalues, warm.eigenvalues) < 1e-8
+    # a start made of exact eigenvectors (invariant subspace): still the right eigenvalues
+    X0 = np.repeat(cold.eigenvectors[:, :3], 3, axis=1)
+    dup = eigensolve(A, B, K, sig, method="block", block=9, X0=X0)
+    assert rel(cold.eigenvalues, dup.eigenvalues) < 1e-8
+
+
+def test_rank_deficient_block_is_orthonormalized(torus):
+    _, mats = torus
+    _, B = mats["10"]
+    rng = np.random.default_rng(1)
+    W = rng.standard_normal((B.shape[0], 3))
+    W = np.hstack([W, W[:, :2] * 2.0])  # rank 3 of 5
+    Wn, R = eigen._borthonormalize(W, B, rng)
+    assert np.abs(Wn.T @ (B @ Wn) - np.eye(5)).max() < 1e-12
+    assert np.abs(Wn @ R - W).max() < 1e-10 * np.abs(W).max()
+
+
+def test_auto_uses_block_above_threshold(torus, reference, monkeypatch):
+    _, mats = torus
+    sig, ref = reference
+    A, B = mats["10"]
+    monkeypatch.setattr(eigen, "BLOCK_MIN", 100)
+    r = eigensolve(A, B, K, sig)
+    assert r.solves % eigen.DEFAULT_BLOCK == 0  # block solves only
+    assert rel(ref["10"][1].eigenvalues, r.eigenvalues) < 1e-8
+
+
+def test_non_convergence_raises(torus, reference):
+    _, mats = torus
+    sig, _ = reference
+    A, B = mats["10"]
+    with pytest.raises(EigenSolverError, match="converged"):
+        eigensolve(A, B, K, sig, method="block", maxiter=2)
+    with pytest.raises(EigenSolverError, match="did not converge"):
+        eigensolve(A, B, K, sig, method="arpack", maxiter=1, ncv=K + 2)
+
+
+def test_auto_falls_back_to_arpack(torus, reference, monkeypatch):
+    _, mats = torus
+    sig, ref = reference
+    A, B = mats["10"]
+    monkeypatch.setattr(eigen, "BLOCK_MIN", 100)
+
+    def fail(*a, **kw):
+        raise EigenSolverError("block eigensolver converged 0 of 20 eigenpairs")
+
+    monkeypatch.setattr(eigen, "block_krylov_schur", fail)
+    r = eigensolve(A, B, K, sig)
+    assert r.attempts == 2
+    assert rel(ref["10"][1].eigenvalues, r.eigenvalues) < 1e-8
+
+
+def test_k_out_of_range_raises(torus, reference):
+    _, mats = torus
+    sig, _ = reference
+    A, B = mats["00"]
+    with pytest.raises(EigenSolverError, match="degrees of freedom"):
+        eigensolve(A, B, A.shape[0] + 1, sig)
+    with pytest.raises(EigenSolverError, match="at least 1"):
+        eigensolve(A, B, 0, sig)
+
+
+def test_solve_bundles_parallel_and_warm_start(torus):
+    p, _ = torus
+    one = solve_bundles(p, 10, "all", method="block")
+    two = solve_bundles(p, 10, "all", method="block", workers=2)
+    warm = solve_bundles(p, 10, "all", method="block", warm_start=one)
+    for a, b, c in zip(one.bundles, two.bundles, warm.bundles, strict=True):
+        assert a.chi == b.chi == c.chi
+        assert rel(a.eigenvalues, b.eigenvalues) < 1e-10
+        assert rel(a.eigenvalues, c.eigenvalues) < 1e-8
+
+
+def test_keep_eigenvectors_false_same_eigenvalues(torus):
+    p, _ = torus
+    full = solve_bundles(p, 10, "all")
+    lean = solve_bundles(p, 10, "all", keep_eigenvectors=False)
+    for a, b in zip(full.bundles, lean.bundles, strict=True):
+        assert b.eigenvectors is None and b.solver.eigenvectors is None
+        assert np.array_equal(a.eigenvalues, b.eigenvalues)
