@@ -124,14 +124,23 @@ def _factor(C: sp.csc_matrix, factorization: str) -> _Factor:
             if factorization == "cholmod":
                 raise EigenSolverError(f"CHOLMOD failed: {exc}") from None
             log.info("CHOLMOD refused A - sigma B (%s); falling back to SuperLU", exc)
-    return _Factor(C, "superlu")
+    try:
+        return _Factor(C, "superlu")
+    except RuntimeError as exc:  # SuperLU: "Factor is exactly singular"
+        raise EigenSolverError(
+            f"A - sigma B is singular ({exc}): the shift is an eigenvalue; choose another shift"
+        ) from None
 
 
 def residuals(A, B, lam: np.ndarray, X: np.ndarray, shift: float) -> np.ndarray:
-    """Relative residuals ‖A f − λ B f‖ / (max(|λ|, |σ|) ‖B f‖) of each column."""
+    """Relative residuals ‖A f − λ B f‖ / (max(|λ|, |σ|, 1e-8 max|λ|) ‖B f‖) of each column.
+
+    The floor keeps the residual of a zero eigenvalue meaningful when σ = 0.
+    """
     BX = B @ X
     R = A @ X - BX * lam[None, :]
-    scale = np.maximum(np.abs(lam), abs(shift)) * np.linalg.norm(BX, axis=0)
+    floor = max(abs(shift), 1e-8 * float(np.abs(lam).max(initial=0.0)))
+    scale = np.maximum(np.abs(lam), floor) * np.linalg.norm(BX, axis=0)
     return np.linalg.norm(R, axis=0) / np.where(scale > 0, scale, 1.0)
 
 

@@ -14,9 +14,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .eigen import EigenResult, eigensolve
+from .eigen import DENSE_LIMIT, EigenResult, eigensolve
 from .fem import Discretization, discretize
 from .mesh import MeshInfo, edge_lengths, mesh_info, read_mesh, validate_mesh
+from .resources import check_memory
 from .topology import Generators, all_chis, edge_topology, parse_chi, transition_set, tree_cotree
 
 log = logging.getLogger(__name__)
@@ -277,6 +278,8 @@ def solve_bundle(
     X0 = eigen_options.pop("X0", None)
     if X0 is not None and keep is not None:
         X0 = np.asarray(X0)[keep]
+    if A.shape[0] > DENSE_LIMIT:  # the dense path is small by construction
+        check_memory(A, k=k, what=f"A - sigma B of bundle {chi or '(trivial)'}")
     res = eigensolve(A, B, k, sigma, factorization=factorization, X0=X0, **eigen_options)
     X = res.eigenvectors
     if keep is not None:

@@ -87,8 +87,6 @@ def test_shift_at_an_eigenvalue_recovers(problem):
         solve_bundle(problem, "", 6, shift=0.0, factorization="cholmod")
 
 
-@pytest.mark.xfail(strict=True, reason="eigen.py: SuperLU's 'exactly singular' RuntimeError is "
-                   "not yet turned into EigenSolverError (docs/robustness.md, pending lead)")
 def test_shift_exactly_singular_is_a_clear_error(problem, monkeypatch):
     def singular(*a, **kw):
         raise RuntimeError("Factor is exactly singular")
