@@ -608,9 +608,11 @@ def validate_mesh(
     if rep.size:
         raise MeshError(f"face {int(rep[0])} repeats a vertex {F[rep[0]].tolist()}")
     srt = np.sort(F, axis=1)
-    _, first, counts = np.unique(srt, axis=0, return_index=True, return_counts=True)
-    if (counts > 1).any():
-        f = int(first[np.flatnonzero(counts > 1)[0]])
+    # lexsort + neighbour comparison: several times faster than np.unique(axis=0)
+    order = np.lexsort((srt[:, 2], srt[:, 1], srt[:, 0]))
+    same = np.flatnonzero((srt[order[1:]] == srt[order[:-1]]).all(axis=1))
+    if same.size:
+        f = int(min(order[same[0]], order[same[0] + 1]))
         raise MeshError(f"face {f} {F[f].tolist()} appears more than once (duplicate faces)")
 
     used = np.zeros(len(V), dtype=bool)
@@ -717,8 +719,8 @@ def nonmanifold_vertices(F: np.ndarray, topo: EdgeTopology) -> np.ndarray:
     G = sp.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(3 * m, 3 * m))
     _, labels = connected_components(G, directed=False)
     corner_vertex = F.ravel()
-    pairs = np.unique(np.column_stack([corner_vertex, labels]), axis=0)
-    fans = np.bincount(pairs[:, 0], minlength=F.max() + 1)
+    pairs = np.unique(corner_vertex * np.int64(3 * m) + labels)  # (vertex, fan) keys
+    fans = np.bincount(pairs // (3 * m), minlength=F.max() + 1)
     return np.flatnonzero(fans > 1)
 
 
@@ -753,7 +755,7 @@ def face_areas_from_lengths(L: np.ndarray) -> np.ndarray:
     return 0.25 * np.sqrt(np.maximum(q, 0.0))
 
 
-def mesh_info(F: np.ndarray, L: np.ndarray) -> MeshInfo:
+def mesh_info(F: np.ndarray, L: np.ndarray, topo: EdgeTopology | None = None) -> MeshInfo:
     """Counts and topological invariants of a validated mesh.
 
     Parameters
@@ -762,8 +764,11 @@ def mesh_info(F: np.ndarray, L: np.ndarray) -> MeshInfo:
         Faces of a validated mesh.
     L : (m, 3) array
         Edge lengths (from :func:`edge_lengths` or intrinsic).
+    topo : EdgeTopology, optional
+        Edges of ``F``, when already computed.
     """
-    topo = edge_topology(F)
+    if topo is None:
+        topo = edge_topology(F)
     nv = int(F.max()) + 1
     ncomp, _ = face_components(F, nv)
     loops = boundary_loops(topo, nv)

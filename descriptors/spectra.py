@@ -211,7 +211,7 @@ def prepare(
     if L is None:
         L = edge_lengths(V, F)
     topo = edge_topology(F)
-    info = mesh_info(F, L)
+    info = mesh_info(F, L, topo)
     gens = tree_cotree(F, L, topo, method=generators, root=root)
     disc = discretize(F, L, order, topo)
     bcs = parse_boundary_condition(bc, info.boundary_loops)
