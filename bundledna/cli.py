@@ -26,8 +26,14 @@ class UsageError(Exception):
 def _user_errors() -> tuple[type[BaseException], ...]:
     from descriptors.eigen import EigenSolverError
 
-    return (UsageError, ValueError, FileNotFoundError, IsADirectoryError, PermissionError,
-            EigenSolverError)
+    return (
+        UsageError,
+        ValueError,
+        FileNotFoundError,
+        IsADirectoryError,
+        PermissionError,
+        EigenSolverError,
+    )
 
 
 class _Parser(argparse.ArgumentParser):

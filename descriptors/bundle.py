@@ -83,9 +83,7 @@ def edge_signs(topo: EdgeTopology, S: np.ndarray, m: int) -> np.ndarray:
     return sig
 
 
-def holonomy(
-    F: np.ndarray, topo: EdgeTopology, sigma: np.ndarray, loop: np.ndarray
-) -> int:
+def holonomy(F: np.ndarray, topo: EdgeTopology, sigma: np.ndarray, loop: np.ndarray) -> int:
     """Holonomy (+1 or -1) of the bundle with vertex gauge ``sigma`` along a closed vertex loop.
 
     Along an edge (a, b) in any face f containing it, the section's representative keeps its

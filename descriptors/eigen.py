@@ -399,17 +399,21 @@ def eigensolve(
     attempts = 0
     # The block method needs room for k vectors plus a few blocks; "auto" uses it from
     # BLOCK_MIN unknowns on, if set (ARPACK was faster at 10k and 100k, measured).
-    use_block = method == "block" or (
-        method == "auto" and BLOCK_MIN is not None and n >= BLOCK_MIN
-    )
+    use_block = method == "block" or (method == "auto" and BLOCK_MIN is not None and n >= BLOCK_MIN)
     if use_block and k + 3 * block <= n:
         attempts += 1
         if X0 is None and v0 is not None:
             X0 = np.asarray(v0, dtype=np.float64).reshape(n, 1)
         try:
             theta, X, _ = block_krylov_schur(
-                B, fac.solve, k, block=block, ncv=ncv, tol=tol if tol > 0 else 1e-13,
-                maxiter=maxiter, X0=X0,
+                B,
+                fac.solve,
+                k,
+                block=block,
+                ncv=ncv,
+                tol=tol if tol > 0 else 1e-13,
+                maxiter=maxiter,
+                X0=X0,
             )
             lam = shift + 1.0 / theta
             idx = np.argsort(lam)

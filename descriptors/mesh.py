@@ -95,10 +95,22 @@ _OFF_MAGIC = re.compile(rb"^(ST)?C?N?OFF$")
 _OBJ_KEYS = (b"v", b"vt", b"vn", b"f", b"o", b"g", b"s", b"mtllib", b"usemtl")
 
 _PLY_TYPES = {
-    b"char": "i1", b"int8": "i1", b"uchar": "u1", b"uint8": "u1",
-    b"short": "i2", b"int16": "i2", b"ushort": "u2", b"uint16": "u2",
-    b"int": "i4", b"int32": "i4", b"uint": "u4", b"uint32": "u4",
-    b"float": "f4", b"float32": "f4", b"double": "f8", b"float64": "f8",
+    b"char": "i1",
+    b"int8": "i1",
+    b"uchar": "u1",
+    b"uint8": "u1",
+    b"short": "i2",
+    b"int16": "i2",
+    b"ushort": "u2",
+    b"uint16": "u2",
+    b"int": "i4",
+    b"int32": "i4",
+    b"uint": "u4",
+    b"uint32": "u4",
+    b"float": "f4",
+    b"float32": "f4",
+    b"double": "f8",
+    b"float64": "f8",
 }
 
 
@@ -340,8 +352,10 @@ def _read_ply(data: bytes, name: str) -> tuple[np.ndarray, np.ndarray]:
                 V = V.reshape(-1, 3)
         elif ename == b"face":
             lists = [i for i, p in enumerate(props) if p[1] == "list"]
-            key = next((i for i in lists if props[i][0] in (b"vertex_indices", b"vertex_index")),
-                       lists[0] if lists else None)
+            key = next(
+                (i for i in lists if props[i][0] in (b"vertex_indices", b"vertex_index")),
+                lists[0] if lists else None,
+            )
             if key is None:
                 raise MeshError(f"{name}: PLY face element without a vertex index list")
             if binary:
@@ -403,8 +417,10 @@ def _read_stl(data: bytes, name: str) -> tuple[np.ndarray, np.ndarray]:
         n = int(np.frombuffer(data, dtype="<u4", count=1, offset=80)[0])
         if len(data) == 84 + 50 * n:
             rec = np.frombuffer(
-                data, dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")]),
-                count=n, offset=84,
+                data,
+                dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")]),
+                count=n,
+                offset=84,
             )
             P = rec["v"].reshape(-1, 3).astype(np.float64)
             return _merge_stl(P, name)
@@ -522,8 +538,13 @@ def read_mesh(path: str | bytes | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
     ext = path.suffix.lower()
     fmt = sniff_format(data[:4096], len(data)) or ext
     if fmt != ext:
-        log.warning("%s: content is %s, not %s: reading it as %s", name, fmt[1:].upper(),
-                    ext[1:].upper(), fmt[1:].upper())
+        log.warning(
+            "%s: content is %s, not %s: reading it as %s",
+            name,
+            fmt[1:].upper(),
+            ext[1:].upper(),
+            fmt[1:].upper(),
+        )
     try:
         V, F = _READERS[fmt](data, name)
     except MeshError:
@@ -631,8 +652,9 @@ def validate_mesh(
             )
         keep_label = np.argmax(np.bincount(labels))
         keep = labels == keep_label
-        log.info("keeping the largest of %d components (%d of %d faces)", ncomp,
-                 int(keep.sum()), len(F))
+        log.info(
+            "keeping the largest of %d components (%d of %d faces)", ncomp, int(keep.sum()), len(F)
+        )
         F = F[keep]
         if lengths is not None:
             lengths = np.asarray(lengths)[keep]
@@ -678,7 +700,11 @@ def validate_mesh(
         f = int(thin[np.argmin(angle[thin])])
         log.warning(
             "%d sliver faces with an angle below %g degrees; the smallest is %.3g degrees "
-            "(face %d)", thin.size, SLIVER_ANGLE_DEGREES, angle[f], f,
+            "(face %d)",
+            thin.size,
+            SLIVER_ANGLE_DEGREES,
+            angle[f],
+            f,
         )
     return V, F, (None if lengths is None else L)
 

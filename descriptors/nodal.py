@@ -406,8 +406,13 @@ def zero_set(
     seg_local = np.take_along_axis(se_local, order_, axis=1)  # (ns, 2) local sub-edges
     seg_gid = gid[fi[:, None], seg_local]  # (ns, 2)
     if seg_gid.size == 0:
-        return ZeroSet(chi or format_chi(np.zeros(generators.beta)), eigenvalue, (),
-                       np.zeros(generators.beta, np.int8), s)
+        return ZeroSet(
+            chi or format_chi(np.zeros(generators.beta)),
+            eigenvalue,
+            (),
+            np.zeros(generators.beta, np.int8),
+            s,
+        )
 
     # crossing points: one per crossed global sub-edge (first occurrence gives the coordinates)
     uniq, first, node_of = np.unique(seg_gid.ravel(), return_index=True, return_inverse=True)
@@ -426,9 +431,7 @@ def zero_set(
     point_face = occ_face
 
     # group segments into components, then order each (linear walk)
-    A = sp.coo_matrix(
-        (np.ones(len(node_of)), (node_of[:, 0], node_of[:, 1])), shape=(npts, npts)
-    )
+    A = sp.coo_matrix((np.ones(len(node_of)), (node_of[:, 0], node_of[:, 1])), shape=(npts, npts))
     ncomp, label = connected_components(A, directed=False)
     nb = np.full((npts, 2), -1, np.int64)
     deg = np.zeros(npts, np.int64)
@@ -464,8 +467,9 @@ def zero_set(
         comps.append(ZeroComponent(closed, length, pts, ev, point_face[seq], me, chain, cls))
     comps.sort(key=lambda z: -z.length)
     total = (np.sum([z.cls for z in comps], axis=0) % 2).astype(np.int8)
-    return ZeroSet(chi if chi is not None else format_chi(total), eigenvalue, tuple(comps),
-                   total, s)
+    return ZeroSet(
+        chi if chi is not None else format_chi(total), eigenvalue, tuple(comps), total, s
+    )
 
 
 def _walk(start: int, nb: np.ndarray) -> np.ndarray:
@@ -641,6 +645,7 @@ def geometry_aware_generators(
     by_length = sorted(range(len(zsets)), key=lambda i: zsets[i].length)
     kept = independent_subset([z.cls for z in zsets], by_length)
     if len(kept) < beta:
-        log.warning("only %d of beta = %d independent classes among the examined bundles",
-                    len(kept), beta)
+        log.warning(
+            "only %d of beta = %d independent classes among the examined bundles", len(kept), beta
+        )
     return GeneratorSelection(tuple(zsets), tuple(kept), len(kept) == beta)

@@ -106,6 +106,9 @@ def check_memory(A, available: int | None = None, k: int = 0, what: str = "A - s
             f"needs about {format_bytes(need)} (x{SAFETY:g} margin), "
             f"{format_bytes(avail)} available; use a lower --order or a coarser mesh"
         )
-    log.debug("factorization estimate %.0f MiB of %s available", need / 2**20,
-              "?" if avail is None else f"{avail / 2**20:.0f} MiB")
+    log.debug(
+        "factorization estimate %.0f MiB of %s available",
+        need / 2**20,
+        "?" if avail is None else f"{avail / 2**20:.0f} MiB",
+    )
     return need

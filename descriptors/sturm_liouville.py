@@ -172,8 +172,9 @@ def sturm_liouville_eigenvalues(
     else:
         # A is singular for β = 0 periodic; a negative shift keeps A − σB positive definite.
         sigma = -0.05 * (2.0 * np.pi / L) ** 2
-        vals = spla.eigsh(A.tocsc(), k=k, M=B.tocsc(), sigma=sigma, which="LM",
-                          return_eigenvectors=False)
+        vals = spla.eigsh(
+            A.tocsc(), k=k, M=B.tocsc(), sigma=sigma, which="LM", return_eigenvectors=False
+        )
     return np.sort(np.asarray(vals, dtype=float))
 
 

@@ -36,16 +36,27 @@ def synthetic_index(folder: Path, n: int, k: int, multi: bool, seed: int = 0) ->
     for i in range(n):
         extra = np.sort(weyl[None, :] * (1 + 0.1 * rng.random(((2 ** beta[i]) - 1, 1))), axis=None)
         desc.append(np.concatenate([trivial[i], extra]) if multi else trivial[i])
-    shapes = pd.DataFrame({
-        "id": [f"s{i:06d}" for i in range(n)], "path": [f"/data/s{i:06d}.obj" for i in range(n)],
-        "sha256": ["0" * 64] * n, "label": [f"c{i % 1000}" for i in range(n)],
-        "beta": beta.astype(np.int32), "genus": (beta // 2).astype(np.int32),
-        "boundary_loops": 0, "area": 1.0, "vertices": 1000, "faces": 1996,
-        "bundles": (2 ** beta if multi else np.ones(n, int)).astype(np.int32),
-        "form": "pooled" if multi else "trivial", "note": None,
-        "descriptor": desc, "descriptor_trivial": list(trivial),
-        "descriptor_ranked": desc if multi else None, "seconds": 0.0,
-    })
+    shapes = pd.DataFrame(
+        {
+            "id": [f"s{i:06d}" for i in range(n)],
+            "path": [f"/data/s{i:06d}.obj" for i in range(n)],
+            "sha256": ["0" * 64] * n,
+            "label": [f"c{i % 1000}" for i in range(n)],
+            "beta": beta.astype(np.int32),
+            "genus": (beta // 2).astype(np.int32),
+            "boundary_loops": 0,
+            "area": 1.0,
+            "vertices": 1000,
+            "faces": 1996,
+            "bundles": (2**beta if multi else np.ones(n, int)).astype(np.int32),
+            "form": "pooled" if multi else "trivial",
+            "note": None,
+            "descriptor": desc,
+            "descriptor_trivial": list(trivial),
+            "descriptor_ranked": desc if multi else None,
+            "seconds": 0.0,
+        }
+    )
     store = IndexStore(folder)
     params = IndexParams(descriptor="multi" if multi else "trivial", k=k)
     store.write(shapes, empty_table("spectra"), empty_table("failures"))
@@ -65,9 +76,15 @@ def measure(folder: Path, queries: int, top: int, seed: int = 1) -> dict:
         index.query_descriptor(x, int(index.beta_[i]), top)
         lat.append(time.perf_counter() - t)
     lat = np.array(lat) * 1e3
-    return {"load_seconds": load_s, "query_ms_median": float(np.median(lat)),
-            "query_ms_p95": float(np.percentile(lat, 95)), "query_ms_max": float(lat.max()),
-            "queries": queries, "top": top, "groups": len(index.groups_)}
+    return {
+        "load_seconds": load_s,
+        "query_ms_median": float(np.median(lat)),
+        "query_ms_p95": float(np.percentile(lat, 95)),
+        "query_ms_max": float(lat.max()),
+        "queries": queries,
+        "top": top,
+        "groups": len(index.groups_),
+    }
 
 
 def main(argv=None) -> int:
@@ -78,10 +95,14 @@ def main(argv=None) -> int:
     ap.add_argument("--top", type=int, default=10)
     ap.add_argument("--out", default="bench/retrieval.json")
     args = ap.parse_args(argv)
-    results = {"shapes": args.shapes, "k": args.k,
-               "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS"),
-               "omp_threads": os.environ.get("OMP_NUM_THREADS"),
-               "load_average_before": os.getloadavg(), "cases": {}}
+    results = {
+        "shapes": args.shapes,
+        "k": args.k,
+        "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS"),
+        "omp_threads": os.environ.get("OMP_NUM_THREADS"),
+        "load_average_before": os.getloadavg(),
+        "cases": {},
+    }
     with tempfile.TemporaryDirectory() as tmp:
         for multi in (False, True):
             name = "multi" if multi else "trivial"
@@ -93,9 +114,12 @@ def main(argv=None) -> int:
             res = measure(folder, args.queries, args.top)
             res.update(write_seconds=build, bytes_on_disk=size)
             results["cases"][name] = res
-            print(f"{name}: {args.shapes} shapes, {size / 1e6:.1f} MB; load "
-                  f"{res['load_seconds']:.2f} s; query median {res['query_ms_median']:.2f} ms, "
-                  f"p95 {res['query_ms_p95']:.2f} ms", file=sys.stderr)
+            print(
+                f"{name}: {args.shapes} shapes, {size / 1e6:.1f} MB; load "
+                f"{res['load_seconds']:.2f} s; query median {res['query_ms_median']:.2f} ms, "
+                f"p95 {res['query_ms_p95']:.2f} ms",
+                file=sys.stderr,
+            )
     results["load_average_after"] = os.getloadavg()  # other jobs on the machine inflate timings
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)

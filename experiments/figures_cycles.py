@@ -65,16 +65,30 @@ def fig_eigenfunction(out_dir: Path) -> dict:
     g = problem.discretization.node_signs(b.transition) * x[problem.discretization.dofs]
     z = bundle_zero_set(problem, b)
     panels = [
-        dict(V=V, F=F, values=g, diverging=True, contours=10, curves=z.polylines(),
-             curve_colors="k", view=(view[0], view[1] + d), up=up,
-             title=f"{label} chi={b.chi} lambda0={b.eigenvalues[0]:.4g} ({d:+.0f} deg)")
+        dict(
+            V=V,
+            F=F,
+            values=g,
+            diverging=True,
+            contours=10,
+            curves=z.polylines(),
+            curve_colors="k",
+            view=(view[0], view[1] + d),
+            up=up,
+            title=f"{label} chi={b.chi} lambda0={b.eigenvalues[0]:.4g} ({d:+.0f} deg)",
+        )
         for d in (0.0, 60.0)
     ]
     path = out_dir / "eigenfunction_nontrivial.png"
     render_panels(panels, path, ncols=2, panel_px=(600, 600))
-    return {"file": path.name, "mesh": label, "chi": b.chi,
-            "eigenvalue": float(b.eigenvalues[0]), "zero_set_length": z.length,
-            "zero_set_class": z.class_chi}
+    return {
+        "file": path.name,
+        "mesh": label,
+        "chi": b.chi,
+        "eigenvalue": float(b.eigenvalues[0]),
+        "zero_set_length": z.length,
+        "zero_set_class": z.class_chi,
+    }
 
 
 def fig_cycles(out_dir: Path, names=("kitten.off", "eight.off"), max_panels: int = 6) -> dict:
@@ -92,20 +106,42 @@ def fig_cycles(out_dir: Path, names=("kitten.off", "eight.off"), max_panels: int
             entries.append((z.length, b, z, np.abs(x[: len(V)])))
         entries.sort(key=lambda t: t[0])
         panels = [
-            dict(V=V, F=F, values=a, cmap="Greys", vmin=0, vmax=2 * a.max(), curves=z.polylines(),
-                 curve_colors="crimson", view=view, up=up,
-                 title=f"chi={b.chi} len={z.length:.3g} class={z.class_chi}")
+            dict(
+                V=V,
+                F=F,
+                values=a,
+                cmap="Greys",
+                vmin=0,
+                vmax=2 * a.max(),
+                curves=z.polylines(),
+                curve_colors="crimson",
+                view=view,
+                up=up,
+                title=f"chi={b.chi} len={z.length:.3g} class={z.class_chi}",
+            )
             for _, b, z, a in entries[:max_panels]
         ]
         stem = Path(label.replace("(", "_").replace(")", "").replace(",", "_")).stem
         path = out_dir / f"zero_sets_{stem}.png"
-        render_panels(panels, path, ncols=3, panel_px=(450, 450),
-                      suptitle=f"{label}: zero sets of first eigenfunctions (shortest first)")
+        render_panels(
+            panels,
+            path,
+            ncols=3,
+            panel_px=(450, 450),
+            suptitle=f"{label}: zero sets of first eigenfunctions (shortest first)",
+        )
         out[label] = {
             "file": path.name,
-            "bundles": [{"chi": b.chi, "eigenvalue": float(b.eigenvalues[0]),
-                         "length": z.length, "class": z.class_chi,
-                         "components": len(z.components)} for _, b, z, _ in entries],
+            "bundles": [
+                {
+                    "chi": b.chi,
+                    "eigenvalue": float(b.eigenvalues[0]),
+                    "length": z.length,
+                    "class": z.class_chi,
+                    "components": len(z.components),
+                }
+                for _, b, z, _ in entries
+            ],
         }
     return out
 
@@ -127,26 +163,55 @@ def fig_generators(out_dir: Path, max_bundles: int | None = 255) -> dict:
         secs = time.perf_counter() - t0
         curves = [c for i in sel.selected for c in sel.zero_sets[i].polylines()]
         colors = []
-        palette = ["crimson", "royalblue", "darkorange", "seagreen", "purple", "gold",
-                   "deeppink", "cyan"]
+        palette = [
+            "crimson",
+            "royalblue",
+            "darkorange",
+            "seagreen",
+            "purple",
+            "gold",
+            "deeppink",
+            "cyan",
+        ]
         for j, i in enumerate(sel.selected):
             colors += [palette[j % len(palette)]] * len(sel.zero_sets[i].components)
-        panels.append(dict(V=V, F=F, values=None, curves=curves, curve_colors=colors,
-                           view=view, up=up, curve_width=3.0,
-                           title=f"{label}: beta={problem.beta}, {len(sel.zero_sets)} bundles"))
+        panels.append(
+            dict(
+                V=V,
+                F=F,
+                values=None,
+                curves=curves,
+                curve_colors=colors,
+                view=view,
+                up=up,
+                curve_width=3.0,
+                title=f"{label}: beta={problem.beta}, {len(sel.zero_sets)} bundles",
+            )
+        )
         out[label] = {
             "beta": problem.beta,
             "bundles_examined": len(sel.zero_sets),
             "seconds": secs,
-            "selected": [{"chi": sel.zero_sets[i].chi, "length": sel.zero_sets[i].length,
-                          "class": sel.zero_sets[i].class_chi,
-                          "eigenvalue": sel.zero_sets[i].eigenvalue} for i in sel.selected],
+            "selected": [
+                {
+                    "chi": sel.zero_sets[i].chi,
+                    "length": sel.zero_sets[i].length,
+                    "class": sel.zero_sets[i].class_chi,
+                    "eigenvalue": sel.zero_sets[i].eigenvalue,
+                }
+                for i in sel.selected
+            ],
             "all_lengths": {z.chi: z.length for z in sel.zero_sets},
             "all_classes_match": all(z.class_chi == z.chi for z in sel.zero_sets),
         }
     path = out_dir / "geometry_aware_generators.png"
-    render_panels(panels, path, ncols=2, panel_px=(550, 550),
-                  suptitle="geometry-aware generators: shortest independent zero sets")
+    render_panels(
+        panels,
+        path,
+        ncols=2,
+        panel_px=(550, 550),
+        suptitle="geometry-aware generators: shortest independent zero sets",
+    )
     return {"file": path.name, "shapes": out}
 
 

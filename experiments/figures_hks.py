@@ -60,16 +60,27 @@ def hks_figure(
     for bi, s in enumerate(sigs):
         for ti, t in enumerate(times):
             if bi == 0:
-                kw = dict(values=logH[0, :, ti], cmap="inferno",
-                          title=f"log HKS trivial  t={t:.3g}")
+                kw = dict(
+                    values=logH[0, :, ti], cmap="inferno", title=f"log HKS trivial  t={t:.3g}"
+                )
             else:
-                kw = dict(values=H[bi, :, ti] / H[0, :, ti], vmin=0.0, vmax=1.0,
-                          cmap="inferno", title=f"HKS {s.chi} / trivial  t={t:.3g}")
+                kw = dict(
+                    values=H[bi, :, ti] / H[0, :, ti],
+                    vmin=0.0,
+                    vmax=1.0,
+                    cmap="inferno",
+                    title=f"HKS {s.chi} / trivial  t={t:.3g}",
+                )
             panels.append(dict(V=V, F=F, view=view, up=up, **kw))
     render_panels(panels, path, ncols=n_times, suptitle=title or "HKS on line bundles")
     ratio = (H[:, :, -1] / H[0, :, -1]).min(axis=1)
-    return {"times": times, "chis": [s.chi for s in sigs], "hks": H, "ratio_min": ratio,
-            "converged": [bool(np.all(s.converged())) for s in sigs]}
+    return {
+        "times": times,
+        "chis": [s.chi for s in sigs],
+        "hks": H,
+        "ratio_min": ratio,
+        "converged": [bool(np.all(s.converged())) for s in sigs],
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -85,12 +96,19 @@ def main(argv: list[str] | None = None) -> int:
     else:
         V, F = torus_of_revolution(1.0, 0.4, 80, 32)
         name = "torus of revolution R=1 r=0.4"
-    info = hks_figure(V, F, args.out, k=args.k, up="y" if mesh.is_file() else "z",
-                      title=f"{name}: top log HKS of the trivial bundle; below HKS_xi/HKS_trivial"
-                      " (0..1)")
-    print(f"wrote {args.out}; times {np.round(info['times'], 4).tolist()}; "
-          f"min HKS_xi/HKS_0 at the longest time: "
-          + ", ".join(f"{c}={r:.3g}" for c, r in zip(info["chis"], info["ratio_min"], strict=True)))
+    info = hks_figure(
+        V,
+        F,
+        args.out,
+        k=args.k,
+        up="y" if mesh.is_file() else "z",
+        title=f"{name}: top log HKS of the trivial bundle; below HKS_xi/HKS_trivial (0..1)",
+    )
+    print(
+        f"wrote {args.out}; times {np.round(info['times'], 4).tolist()}; "
+        f"min HKS_xi/HKS_0 at the longest time: "
+        + ", ".join(f"{c}={r:.3g}" for c, r in zip(info["chis"], info["ratio_min"], strict=True))
+    )
     return 0
 
 

@@ -36,15 +36,40 @@ TIMEOUT = 10.0  # seconds per input; the largest seed reads in milliseconds
 MEMORY_LIMIT = 2 << 30  # RLIMIT_AS of the worker, bytes
 
 _TOKENS = (
-    b"nan", b"NaN", b"-inf", b"inf", b"1e400", b"-1e400", b"999999999", b"-999999999",
-    b"99999999999999999999999", b"-1", b"0", b"-0", b"3", b"4", b"1.5", b"0x10", b"", b"1e-320",
-    b"\xff\xfe", b"\x00", b"#", b"\n", b"/", b"//", b"3 0 0 0", b"end_header", b"element face 9",
+    b"nan",
+    b"NaN",
+    b"-inf",
+    b"inf",
+    b"1e400",
+    b"-1e400",
+    b"999999999",
+    b"-999999999",
+    b"99999999999999999999999",
+    b"-1",
+    b"0",
+    b"-0",
+    b"3",
+    b"4",
+    b"1.5",
+    b"0x10",
+    b"",
+    b"1e-320",
+    b"\xff\xfe",
+    b"\x00",
+    b"#",
+    b"\n",
+    b"/",
+    b"//",
+    b"3 0 0 0",
+    b"end_header",
+    b"element face 9",
 )
 
 
 # --------------------------------------------------------------------------------------------
 # worker: one process reading files named on stdin, answering one JSON line each
 # --------------------------------------------------------------------------------------------
+
 
 def _worker(target: str) -> None:
     import resource
@@ -98,8 +123,13 @@ class _Worker:
         env = dict(os.environ, OPENBLAS_NUM_THREADS="1", PYTHONFAULTHANDLER="")
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "experiments.fuzz_reader", "--worker", "--target", self.target],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-            text=True, errors="replace", cwd=Path(__file__).resolve().parents[1], env=env,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+            errors="replace",
+            cwd=Path(__file__).resolve().parents[1],
+            env=env,
         )
 
     def run(self, path: str, timeout: float = TIMEOUT) -> str:
@@ -149,6 +179,7 @@ class _Worker:
 # seeds and mutations
 # --------------------------------------------------------------------------------------------
 
+
 def make_seeds(folder: Path = SEEDS) -> list[Path]:
     """Write small valid meshes in every format (generated shapes) into ``folder``."""
     import igl
@@ -159,8 +190,11 @@ def make_seeds(folder: Path = SEEDS) -> list[Path]:
     folder.mkdir(parents=True, exist_ok=True)
     tet_v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
     tet_f = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
-    shapes = {"tet": (tet_v, tet_f), "torus": torus_of_revolution(1.0, 0.4, 6, 4),
-              "sphere": sphere(1)}
+    shapes = {
+        "tet": (tet_v, tet_f),
+        "torus": torus_of_revolution(1.0, 0.4, 6, 4),
+        "sphere": sphere(1),
+    }
     written = []
     for name, (V, F) in shapes.items():
         V = np.ascontiguousarray(V, float)
@@ -181,8 +215,10 @@ def make_seeds(folder: Path = SEEDS) -> list[Path]:
     written.append(p)
     # an OBJ with slashes, negative indices and a quad
     p = folder / "quad-slashes.obj"
-    p.write_bytes(b"# hand-written\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0.5 0.5 1\n"
-                  b"vt 0 0\nf 1/1 2/1 3/1 4/1\nf -5//1 -4//1 -1//1\nf 2 3 5\nf 3 4 5\nf 4 1 5\n")
+    p.write_bytes(
+        b"# hand-written\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0.5 0.5 1\n"
+        b"vt 0 0\nf 1/1 2/1 3/1 4/1\nf -5//1 -4//1 -1//1\nf 2 3 5\nf 3 4 5\nf 4 1 5\n"
+    )
     written.append(p)
     return written
 
@@ -233,9 +269,9 @@ def mutate(data: bytes, other: bytes, ops: list[tuple[int, float, float, int]]) 
                 lines.insert(i, lines[i])
             data = b"\n".join(lines)
         elif kind == 6:  # splice with another seed
-            data = data[:pos] + other[int(amount * len(other)):]
+            data = data[:pos] + other[int(amount * len(other)) :]
         elif kind == 7:  # delete a range
-            data = data[:pos] + data[pos + 1 + int(amount * 200):]
+            data = data[:pos] + data[pos + 1 + int(amount * 200) :]
         elif kind == 8:  # multiply a header count
             spans = _number_spans(data)
             if spans:
@@ -260,8 +296,7 @@ def _draw(strategy, n: int, seed: int) -> list:
     out: list = []
 
     @hseed(seed)
-    @settings(max_examples=n, deadline=None, database=None,
-              suppress_health_check=list(HealthCheck))
+    @settings(max_examples=n, deadline=None, database=None, suppress_health_check=list(HealthCheck))
     @given(strategy)
     def collect(c):
         out.append(c)
@@ -287,7 +322,8 @@ def fuzz(
         raise SystemExit(f"no seed files in {SEEDS}: run with --make-seeds")
     op = st.tuples(st.integers(0, 8), st.floats(0, 1), st.floats(0, 1), st.integers(0, 1 << 16))
     case = st.tuples(
-        st.integers(0, len(seeds) - 1), st.integers(0, len(seeds) - 1),
+        st.integers(0, len(seeds) - 1),
+        st.integers(0, len(seeds) - 1),
         st.lists(op, min_size=1, max_size=4),
         st.sampled_from([None, *EXTENSIONS]),
     )
@@ -337,13 +373,24 @@ def replay(paths: list[Path], target: str = "reader") -> list[tuple[Path, str]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m experiments.fuzz_reader", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="python -m experiments.fuzz_reader",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     ap.add_argument("--seconds", type=float, default=60.0, help="time budget (default 60)")
-    ap.add_argument("--target", choices=("reader", "igl"), default="reader",
-                    help="reader: descriptors.mesh (default); igl: libigl read + cotmatrix")
-    ap.add_argument("--out", type=Path, default=Path("fuzz-findings"),
-                    help="folder for inputs that crashed/hung (default ./fuzz-findings)")
+    ap.add_argument(
+        "--target",
+        choices=("reader", "igl"),
+        default="reader",
+        help="reader: descriptors.mesh (default); igl: libigl read + cotmatrix",
+    )
+    ap.add_argument(
+        "--out",
+        type=Path,
+        default=Path("fuzz-findings"),
+        help="folder for inputs that crashed/hung (default ./fuzz-findings)",
+    )
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--make-seeds", action="store_true", help="write the seed files and exit")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
@@ -360,8 +407,17 @@ def main(argv: list[str] | None = None) -> int:
         print(msg, file=sys.stderr, flush=True)
 
     rep = fuzz(args.seconds, args.target, args.out, args.seed, log=log)
-    print(json.dumps({"seconds": round(rep.seconds, 1), "inputs": rep.inputs,
-                      "statuses": rep.statuses, "findings": len(rep.findings)}), flush=True)
+    print(
+        json.dumps(
+            {
+                "seconds": round(rep.seconds, 1),
+                "inputs": rep.inputs,
+                "statuses": rep.statuses,
+                "findings": len(rep.findings),
+            }
+        ),
+        flush=True,
+    )
     return 1 if rep.findings else 0
 
 

@@ -64,8 +64,9 @@ def _corner_values(values: np.ndarray | None, n: int, m: int, F: np.ndarray) -> 
     )
 
 
-def level_set_segments(V: np.ndarray, F: np.ndarray, corner_values: np.ndarray,
-                       level: float) -> np.ndarray:
+def level_set_segments(
+    V: np.ndarray, F: np.ndarray, corner_values: np.ndarray, level: float
+) -> np.ndarray:
     """Segments of the piecewise-linear level set ``f = level`` (vectorized over faces).
 
     Parameters
@@ -115,8 +116,9 @@ def _normals(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return unit, vn
 
 
-def _visible_segments(segs: np.ndarray, tree: cKDTree, vn: np.ndarray, eye: np.ndarray,
-                      offset: float) -> np.ndarray:
+def _visible_segments(
+    segs: np.ndarray, tree: cKDTree, vn: np.ndarray, eye: np.ndarray, offset: float
+) -> np.ndarray:
     """Lift segments off the surface along the nearest vertex normal; drop back-facing ones."""
     if not len(segs):
         return segs
@@ -241,14 +243,14 @@ def render_scalar(
         amax = float(a.max())
         levels = (
             np.linspace(0, amax, int(contours) + 2)[1:-1]
-            if np.isscalar(contours) else np.asarray(contours, dtype=float)
+            if np.isscalar(contours)
+            else np.asarray(contours, dtype=float)
         )
         segs = [level_set_segments(V, F, a, lv) for lv in levels]
         segs = np.concatenate(segs) if segs else np.zeros((0, 2, 3))
         if hide_back:
             segs = _visible_segments(segs, tree, vn, eye, offset * 0.5)
-        ax.add_collection3d(Line3DCollection(segs, colors=contour_color, linewidths=0.7,
-                                             zorder=2))
+        ax.add_collection3d(Line3DCollection(segs, colors=contour_color, linewidths=0.7, zorder=2))
 
     if curves:
         if curve_colors is None:
@@ -265,8 +267,9 @@ def render_scalar(
             segs = np.stack([c[:-1], c[1:]], axis=1)
             if hide_back:
                 segs = _visible_segments(segs, tree, vn, eye, offset)
-            ax.add_collection3d(Line3DCollection(segs, colors=[col], linewidths=curve_width,
-                                                 zorder=3))
+            ax.add_collection3d(
+                Line3DCollection(segs, colors=[col], linewidths=curve_width, zorder=3)
+            )
 
     center = (lo_b + hi_b) / 2
     half = float((hi_b - lo_b).max()) / 2

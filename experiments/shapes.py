@@ -338,9 +338,7 @@ def seam_edges(kind: str, nx: int, ny: int) -> list[np.ndarray]:
 # ---------------------------------------------------------------------------------------------
 
 
-def _first_k(
-    k: int, spectrum: Callable[[int], tuple[np.ndarray, np.ndarray, float]]
-) -> np.ndarray:
+def _first_k(k: int, spectrum: Callable[[int], tuple[np.ndarray, np.ndarray, float]]) -> np.ndarray:
     """First k values of a lattice spectrum, enlarging the index box until it is complete.
 
     ``spectrum(M)`` returns (values, multiplicities, bound) for indices up to M, where every
@@ -541,8 +539,9 @@ def torus_of_revolution(R: float, r: float, nu: int, nv: int) -> tuple[np.ndarra
     v = 2 * np.pi * np.arange(nv) / nv
     uu, vv = np.meshgrid(u, v, indexing="ij")
     rho = R + r * np.cos(vv)
-    V = np.column_stack([(rho * np.cos(uu)).ravel(), (rho * np.sin(uu)).ravel(),
-                         (r * np.sin(vv)).ravel()])
+    V = np.column_stack(
+        [(rho * np.cos(uu)).ravel(), (rho * np.sin(uu)).ravel(), (r * np.sin(vv)).ravel()]
+    )
     I, J = _grid_cells(nu, nv)
     F = (I % nu) * nv + (J % nv)
     return V, F.astype(np.int64)
@@ -592,11 +591,13 @@ def sphere(
     n_subdiv = 3 if n_subdiv is None else int(n_subdiv)
     phi = (1 + np.sqrt(5)) / 2
     pm = np.array([[s, t] for s in (-1, 1) for t in (-1, 1)], dtype=float)
-    V = np.concatenate([
-        np.column_stack([np.zeros(4), pm[:, 0], phi * pm[:, 1]]),
-        np.column_stack([pm[:, 0], phi * pm[:, 1], np.zeros(4)]),
-        np.column_stack([phi * pm[:, 1], np.zeros(4), pm[:, 0]]),
-    ])
+    V = np.concatenate(
+        [
+            np.column_stack([np.zeros(4), pm[:, 0], phi * pm[:, 1]]),
+            np.column_stack([pm[:, 0], phi * pm[:, 1], np.zeros(4)]),
+            np.column_stack([phi * pm[:, 1], np.zeros(4), pm[:, 0]]),
+        ]
+    )
     F = scipy.spatial.ConvexHull(V).simplices.astype(np.int64)
     F = _orient_outward_convex(V, F)
     for _ in range(n_subdiv):
@@ -658,8 +659,9 @@ def implicit_genus_function(genus: int) -> tuple[Callable[[np.ndarray], np.ndarr
                 out = d * (1 - hh) + out * hh - _BLEND * hh * (1 - hh)
         return out
 
-    ext = np.array([centers[-1] + _TORUS_MAJOR + _TORUS_MINOR, _TORUS_MAJOR + _TORUS_MINOR,
-                    _TORUS_MINOR])
+    ext = np.array(
+        [centers[-1] + _TORUS_MAJOR + _TORUS_MINOR, _TORUS_MAJOR + _TORUS_MINOR, _TORUS_MINOR]
+    )
     return f, np.stack([-ext, ext])
 
 
@@ -757,9 +759,9 @@ def genus_surface(
     # Evaluate slab by slab so fine grids do not need 3 float64 coordinate arrays at once.
     gy, gz = np.meshgrid(axes[1], axes[2], indexing="ij")
     for start in range(0, shape[0], 16):
-        gx = axes[0][start:start + 16]
+        gx = axes[0][start : start + 16]
         G = np.stack(np.broadcast_arrays(gx[:, None, None], gy[None], gz[None]), axis=-1)
-        values[start:start + 16] = f(G @ Q.T)
+        values[start : start + 16] = f(G @ Q.T)
     if not values.min() < 0 < values.max():
         raise ValueError(
             f"genus_surface(genus={genus}, resolution={resolution}): no grid point inside "
@@ -912,8 +914,9 @@ def remesh(
     U = U + jitter * igl.edge_lengths(U, G).mean() * d
     target = len(F) if target_faces is None else int(target_faces)
     U2, G2, _, _ = igl.decimate(np.asfortranarray(U), np.asfortranarray(G, dtype=np.int32), target)
-    U2, G2, _, _ = igl.remove_unreferenced(np.asarray(U2, dtype=float),
-                                           np.asarray(G2, dtype=np.int64))
+    U2, G2, _, _ = igl.remove_unreferenced(
+        np.asarray(U2, dtype=float), np.asarray(G2, dtype=np.int64)
+    )
     if project is not None:
         U2 = project(U2)
     G2 = np.ascontiguousarray(G2, dtype=np.int64)

@@ -11,7 +11,17 @@ from .search import QueryError, ShapeIndex, load_index
 from .store import IndexLockedError, IndexParams, IndexStore, IndexStoreError
 
 __all__ = [
-    "IndexLockedError", "IndexParams", "IndexStore", "IndexStoreError", "IndexSummary",
-    "QueryError", "ShapeIndex", "build_index", "compute_shape", "evaluate_index",
-    "load_index", "plot_precision_recall", "query_metrics",
+    "IndexLockedError",
+    "IndexParams",
+    "IndexStore",
+    "IndexStoreError",
+    "IndexSummary",
+    "QueryError",
+    "ShapeIndex",
+    "build_index",
+    "compute_shape",
+    "evaluate_index",
+    "load_index",
+    "plot_precision_recall",
+    "query_metrics",
 ]

@@ -82,8 +82,9 @@ def _sha256_or_none(path: str) -> str | None:
         return None
 
 
-def load_dataset(source: str | os.PathLike, hash_files: bool = True,
-                 missing: str = "error") -> pd.DataFrame:
+def load_dataset(
+    source: str | os.PathLike, hash_files: bool = True, missing: str = "error"
+) -> pd.DataFrame:
     """Table of the meshes of a dataset.
 
     Parameters
@@ -126,8 +127,9 @@ def load_dataset(source: str | os.PathLike, hash_files: bool = True,
     if absent and missing == "error":
         raise DatasetError(f"{len(absent)} manifest entries do not exist, e.g. {absent[0]}")
     if absent:
-        log.warning("dataset %s: %d listed files do not exist, e.g. %s", source, len(absent),
-                    absent[0])
+        log.warning(
+            "dataset %s: %d listed files do not exist, e.g. %s", source, len(absent), absent[0]
+        )
     df = pd.DataFrame(
         {
             "id": [r[0] for r in rows],

@@ -79,8 +79,9 @@ def query_metrics(relevant: np.ndarray, n_relevant: int | None = None) -> dict:
     }
 
 
-def interpolated_precision(relevant: np.ndarray, n_relevant: int | None = None,
-                           levels: np.ndarray = RECALL_LEVELS) -> np.ndarray:
+def interpolated_precision(
+    relevant: np.ndarray, n_relevant: int | None = None, levels: np.ndarray = RECALL_LEVELS
+) -> np.ndarray:
     """Interpolated precision ``max_{r' >= r} P(r')`` of one ranked list at recall ``levels``."""
     rel = np.asarray(relevant, dtype=bool).ravel()
     R = int(rel.sum()) if n_relevant is None else int(n_relevant)
@@ -113,11 +114,17 @@ class Evaluation:
     def as_dict(self, index: str, descriptor: dict) -> dict:
         """The JSON document of ``bundledna evaluate`` (DESIGN.md §6)."""
         return {
-            "index": index, "descriptor": descriptor, "shapes": self.shapes,
-            "classes": self.classes, "metrics": self.metrics, "per_class": self.per_class,
+            "index": index,
+            "descriptor": descriptor,
+            "shapes": self.shapes,
+            "classes": self.classes,
+            "metrics": self.metrics,
+            "per_class": self.per_class,
             "queries": self.queries,
-            "precision_recall": {"recall": self.recall.tolist(),
-                                 "precision": self.precision.tolist()},
+            "precision_recall": {
+                "recall": self.recall.tolist(),
+                "precision": self.precision.tolist(),
+            },
         }
 
 
@@ -150,9 +157,14 @@ def evaluate_rankings(rankings: list[np.ndarray], labels: list, query_labels: li
         for lab, g in per_query.groupby("label", sort=True)
     }
     return Evaluation(
-        shapes=len(labels), classes=int(len(counts)), queries=len(per_query), metrics=metrics,
-        per_class=per_class, recall=RECALL_LEVELS.copy(),
-        precision=np.mean(curves, axis=0), per_query=per_query,
+        shapes=len(labels),
+        classes=int(len(counts)),
+        queries=len(per_query),
+        metrics=metrics,
+        per_class=per_class,
+        recall=RECALL_LEVELS.copy(),
+        precision=np.mean(curves, axis=0),
+        per_query=per_query,
     )
 
 
@@ -193,9 +205,15 @@ def plot_precision_recall(ev: Evaluation, path: str | os.PathLike, title: str = 
     ax.set_ylabel("precision (interpolated, mean over queries)")
     m = ev.metrics
     ax.set_title(title or f"{ev.queries} queries, {ev.classes} classes")
-    ax.text(0.02, 0.03, f"NN {m['NN']:.2f}  FT {m['FT']:.2f}  ST {m['ST']:.2f}\n"
-            f"E {m['E']:.2f}  DCG {m['DCG']:.2f}  mAP {m['mAP']:.2f}",
-            transform=ax.transAxes, fontsize=8, family="monospace")
+    ax.text(
+        0.02,
+        0.03,
+        f"NN {m['NN']:.2f}  FT {m['FT']:.2f}  ST {m['ST']:.2f}\n"
+        f"E {m['E']:.2f}  DCG {m['DCG']:.2f}  mAP {m['mAP']:.2f}",
+        transform=ax.transAxes,
+        fontsize=8,
+        family="monospace",
+    )
     ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(path)

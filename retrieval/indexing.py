@@ -80,9 +80,14 @@ class IndexSummary:
 
     def as_dict(self) -> dict:
         return {
-            "index": self.folder, "total": self.total, "computed": self.computed,
-            "cached": self.cached, "indexed": self.indexed, "failed": self.failed,
-            "removed": self.removed, "seconds": self.seconds,
+            "index": self.folder,
+            "total": self.total,
+            "computed": self.computed,
+            "cached": self.cached,
+            "indexed": self.indexed,
+            "failed": self.failed,
+            "removed": self.removed,
+            "seconds": self.seconds,
             "failures": [{"id": i, "error": e} for i, e in self.failures],
         }
 
@@ -122,13 +127,23 @@ def compute_shape(key: str, path: str, params: dict) -> dict:
         # oversubscribe them (FACTS.md: ARPACK 3-10x slower)
         with threadpool_limits(1):
             V, F = load_mesh(path, largest_component=p.largest_component)
-            problem = prepare(V, F, order=p.order, generators=p.generators, bc=p.bc,
-                              largest_component=p.largest_component)
+            problem = prepare(
+                V,
+                F,
+                order=p.order,
+                generators=p.generators,
+                bc=p.bc,
+                largest_component=p.largest_component,
+            )
             beta = problem.beta
             capped = p.descriptor == "multi" and beta > p.max_beta
             multi = p.descriptor == "multi" and not capped
-            spectra = solve_bundles(problem, required_k(p.k), "all" if multi else "trivial",
-                                    max_beta=max(p.max_beta, beta if multi else 0))
+            spectra = solve_bundles(
+                problem,
+                required_k(p.k),
+                "all" if multi else "trivial",
+                max_beta=max(p.max_beta, beta if multi else 0),
+            )
             opts = dict(k=p.k, normalization=p.normalization, reweight=p.reweight)
             trivial = shape_dna(spectra, form="trivial", **opts).values
             ranked = shape_dna(spectra, form="ranked", **opts).values if multi else None
@@ -136,17 +151,31 @@ def compute_shape(key: str, path: str, params: dict) -> dict:
         info = problem.info
         note = None
         if capped:
-            note = (f"beta {beta} > max_beta {p.max_beta}: 2^{beta} bundles not computed, "
-                    "trivial descriptor only")
+            note = (
+                f"beta {beta} > max_beta {p.max_beta}: 2^{beta} bundles not computed, "
+                "trivial descriptor only"
+            )
         row = {
-            "beta": int(beta), "genus": info.genus, "boundary_loops": int(info.boundary_loops),
-            "area": float(info.area), "vertices": int(info.vertices), "faces": int(info.faces),
-            "bundles": len(spectra.bundles), "form": "pooled" if multi else "trivial",
-            "note": note, "descriptor": main, "descriptor_trivial": trivial,
-            "descriptor_ranked": ranked, "seconds": time.perf_counter() - t0,
+            "beta": int(beta),
+            "genus": info.genus,
+            "boundary_loops": int(info.boundary_loops),
+            "area": float(info.area),
+            "vertices": int(info.vertices),
+            "faces": int(info.faces),
+            "bundles": len(spectra.bundles),
+            "form": "pooled" if multi else "trivial",
+            "note": note,
+            "descriptor": main,
+            "descriptor_trivial": trivial,
+            "descriptor_ranked": ranked,
+            "seconds": time.perf_counter() - t0,
         }
-        return {"key": key, "ok": True, "row": row,
-                "spectra": {b.chi: np.asarray(b.eigenvalues) for b in spectra.bundles}}
+        return {
+            "key": key,
+            "ok": True,
+            "row": row,
+            "spectra": {b.chi: np.asarray(b.eigenvalues) for b in spectra.bundles},
+        }
     except Exception as exc:  # one bad mesh must not stop the run: it becomes a failure record
         return {"key": key, "ok": False, "error": _one_line(exc)}
 
@@ -181,8 +210,10 @@ def _in_flight(marks: Path) -> list[str]:
 def _worker_death(exc: BaseException) -> str:
     codes = re.search(r"exit codes? of the workers? (?:are|is) \{([^}]*)\}", str(exc))
     how = f" (exit {codes.group(1)})" if codes else ""
-    return (f"WorkerDied: worker died while computing this shape{how}: killed, crashed "
-            "(segfault) or out of memory; rerun with --jobs 1 to see the crash")
+    return (
+        f"WorkerDied: worker died while computing this shape{how}: killed, crashed "
+        "(segfault) or out of memory; rerun with --jobs 1 to see the crash"
+    )
 
 
 def _isolated(compute: Compute, tasks: list[tuple[str, str]], params: dict) -> list[dict]:
@@ -192,8 +223,10 @@ def _isolated(compute: Compute, tasks: list[tuple[str, str]], params: dict) -> l
     env = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
     pools = [ProcessPoolExecutor(max_workers=1, env=env) for _ in tasks]
     try:
-        futures = [ex.submit(compute, key, path, params)
-                   for ex, (key, path) in zip(pools, tasks, strict=True)]
+        futures = [
+            ex.submit(compute, key, path, params)
+            for ex, (key, path) in zip(pools, tasks, strict=True)
+        ]
         out = []
         for fut, (key, _) in zip(futures, tasks, strict=True):
             try:
@@ -206,8 +239,9 @@ def _isolated(compute: Compute, tasks: list[tuple[str, str]], params: dict) -> l
             ex.shutdown(wait=True, kill_workers=True)
 
 
-def _joblib(tasks: list[tuple[str, str]], params: dict, jobs: int,
-            compute: Compute) -> Iterator[dict]:
+def _joblib(
+    tasks: list[tuple[str, str]], params: dict, jobs: int, compute: Compute
+) -> Iterator[dict]:
     from joblib import Parallel, delayed, parallel_config
     from joblib.externals.loky.process_executor import TerminatedWorkerError
 
@@ -220,16 +254,22 @@ def _joblib(tasks: list[tuple[str, str]], params: dict, jobs: int,
             # inner_max_num_threads sets OPENBLAS/OMP/MKL_NUM_THREADS=1 in each loky worker
             with parallel_config(backend="loky", inner_max_num_threads=1):
                 run = Parallel(n_jobs=jobs, return_as="generator_unordered")
-                for res in run(delayed(_tracked)(compute, k, p, params, str(marks))
-                               for k, p in list(remaining.items())):
+                for res in run(
+                    delayed(_tracked)(compute, k, p, params, str(marks))
+                    for k, p in list(remaining.items())
+                ):
                     remaining.pop(res["key"], None)
                     yield res
             return
         except TerminatedWorkerError as exc:
             # loky lost every task in flight; the marks say which tasks were running
             suspects = [k for k in _in_flight(marks) if k in remaining]
-            log.warning("a worker process died (%s); %d task(s) were in flight, %d left",
-                        " ".join(str(exc).split())[:120], len(suspects), len(remaining))
+            log.warning(
+                "a worker process died (%s); %d task(s) were in flight, %d left",
+                " ".join(str(exc).split())[:120],
+                len(suspects),
+                len(remaining),
+            )
             if not suspects:
                 blind += 1
                 if blind >= 3:
@@ -245,8 +285,9 @@ def _joblib(tasks: list[tuple[str, str]], params: dict, jobs: int,
         yield from _isolated(compute, [(k, remaining.pop(k)) for k in suspects], params)
 
 
-def _dask(tasks: list[tuple[str, str]], params: dict, scheduler,
-          compute: Compute) -> Iterator[dict]:
+def _dask(
+    tasks: list[tuple[str, str]], params: dict, scheduler, compute: Compute
+) -> Iterator[dict]:
     from distributed import Client, as_completed
 
     client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
@@ -291,8 +332,9 @@ def _sync_with_dataset(ds, shapes, spectra, failures, retry_failed):
     """
     by_hash = shapes.dropna(subset=["sha256"]).drop_duplicates("sha256").set_index("sha256")
     # a failure without a hash (file missing or unreadable) is retried on every run
-    failed_by_hash = (failures.dropna(subset=["sha256"]).drop_duplicates("sha256")
-                      .set_index("sha256"))
+    failed_by_hash = (
+        failures.dropna(subset=["sha256"]).drop_duplicates("sha256").set_index("sha256")
+    )
     spectra_by_id = dict(tuple(spectra.groupby("shape", sort=False)))
     keep_rows, keep_spectra, keep_fail, todo = [], [], [], []
     for rec in ds.itertuples(index=False):
@@ -307,13 +349,20 @@ def _sync_with_dataset(ds, shapes, spectra, failures, retry_failed):
             if spec is not None:
                 keep_spectra.append(spec.assign(shape=rec.id))
         elif rec.sha256 in failed_by_hash.index and not retry_failed:
-            keep_fail.append({"id": rec.id, "path": rec.path, "sha256": rec.sha256,
-                              "error": failed_by_hash.loc[rec.sha256, "error"]})
+            keep_fail.append(
+                {
+                    "id": rec.id,
+                    "path": rec.path,
+                    "sha256": rec.sha256,
+                    "error": failed_by_hash.loc[rec.sha256, "error"],
+                }
+            )
         else:
             todo.append(rec)
     shapes2 = pd.DataFrame(keep_rows) if keep_rows else empty_table("shapes")
-    spectra2 = (pd.concat(keep_spectra, ignore_index=True) if keep_spectra
-                else empty_table("spectra"))
+    spectra2 = (
+        pd.concat(keep_spectra, ignore_index=True) if keep_spectra else empty_table("spectra")
+    )
     fail2 = pd.DataFrame(keep_fail) if keep_fail else empty_table("failures")
     return shapes2, spectra2, fail2, todo
 
@@ -324,8 +373,14 @@ def _spectra_rows(shape_id: str, spectra: dict) -> pd.DataFrame:
         chis += [chi] * len(lam)
         idx.append(np.arange(len(lam), dtype=np.int32))
         vals.append(np.asarray(lam, dtype=np.float64))
-    return pd.DataFrame({"shape": shape_id, "chi": chis, "i": np.concatenate(idx),
-                         "eigenvalue": np.concatenate(vals)})
+    return pd.DataFrame(
+        {
+            "shape": shape_id,
+            "chi": chis,
+            "i": np.concatenate(idx),
+            "eigenvalue": np.concatenate(vals),
+        }
+    )
 
 
 def build_index(
@@ -393,8 +448,11 @@ def build_index(
         if store.exists():
             old = store.params()
             if old != params:
-                diff = [f"{k} {v!r} (index) vs {params.as_dict()[k]!r}"
-                        for k, v in old.as_dict().items() if params.as_dict()[k] != v]
+                diff = [
+                    f"{k} {v!r} (index) vs {params.as_dict()[k]!r}"
+                    for k, v in old.as_dict().items()
+                    if params.as_dict()[k] != v
+                ]
                 raise IndexStoreError(
                     f"{out} was built with other parameters ({'; '.join(diff)}); "
                     "use another --out folder"
@@ -405,13 +463,16 @@ def build_index(
         n_before = len(shapes) + len(failures)
         old_failed_ids = set(failures["id"][failures["sha256"].isna()])
         old_failed_hashes = set(failures["sha256"].dropna())
-        shapes, spectra, failures, todo = _sync_with_dataset(ds, shapes, spectra, failures,
-                                                             retry_failed)
+        shapes, spectra, failures, todo = _sync_with_dataset(
+            ds, shapes, spectra, failures, retry_failed
+        )
         cached = len(shapes) + len(failures)
         # failures recomputed in this run (hashless, or --retry-failed) did not leave
-        retried = sum((pd.isna(rec.sha256) and rec.id in old_failed_ids)
-                      or (not pd.isna(rec.sha256) and rec.sha256 in old_failed_hashes)
-                      for rec in todo)
+        retried = sum(
+            (pd.isna(rec.sha256) and rec.id in old_failed_ids)
+            or (not pd.isna(rec.sha256) and rec.sha256 in old_failed_hashes)
+            for rec in todo
+        )
         removed = n_before - cached - retried
         dataset_label = str(Path(dataset).resolve())
 
@@ -467,7 +528,13 @@ def build_index(
             if rows or fails:
                 flush(rows, specs, fails)
     return IndexSummary(
-        folder=str(out), total=len(ds), computed=done, cached=cached, indexed=len(shapes),
-        failed=len(failures), removed=removed, seconds=time.perf_counter() - t0,
+        folder=str(out),
+        total=len(ds),
+        computed=done,
+        cached=cached,
+        indexed=len(shapes),
+        failed=len(failures),
+        removed=removed,
+        seconds=time.perf_counter() - t0,
         failures=tuple(zip(failures["id"], failures["error"], strict=True)),
     )

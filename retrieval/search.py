@@ -37,8 +37,12 @@ from .store import IndexParams, IndexStore, IndexStoreError
 log = logging.getLogger(__name__)
 
 # column of the shapes table for each descriptor choice
-DESCRIPTOR_COLUMNS = {"trivial": "descriptor_trivial", "multi": "descriptor",
-                      "pooled": "descriptor", "ranked": "descriptor_ranked"}
+DESCRIPTOR_COLUMNS = {
+    "trivial": "descriptor_trivial",
+    "multi": "descriptor",
+    "pooled": "descriptor",
+    "ranked": "descriptor_ranked",
+}
 
 
 class QueryError(ValueError):
@@ -78,8 +82,13 @@ class ShapeIndex:
     descriptor_ : str or None
     """
 
-    def __init__(self, metric: str = "euclidean", group_by_beta: bool = True,
-                 common_length: int | None = None, algorithm: str = "brute"):
+    def __init__(
+        self,
+        metric: str = "euclidean",
+        group_by_beta: bool = True,
+        common_length: int | None = None,
+        algorithm: str = "brute",
+    ):
         if metric not in METRICS:
             raise ValueError(f"unknown metric {metric!r}; choose from {', '.join(METRICS)}")
         self.metric = metric
@@ -138,8 +147,13 @@ class ShapeIndex:
         return self
 
     # -- queries ----------------------------------------------------------------------------
-    def rank(self, x: np.ndarray, beta: int = 0, n_neighbors: int | None = None,
-             exclude: int | None = None) -> Neighbors:
+    def rank(
+        self,
+        x: np.ndarray,
+        beta: int = 0,
+        n_neighbors: int | None = None,
+        exclude: int | None = None,
+    ) -> Neighbors:
         """Ranked neighbours of one descriptor under the β rule.
 
         Parameters
@@ -187,8 +201,13 @@ class ShapeIndex:
         same = np.arange(len(indices)) < n_same
         return Neighbors(indices.astype(np.int64), distances, same)
 
-    def kneighbors(self, X, n_neighbors: int = 5, beta: Sequence[int] | None = None,
-                   return_distance: bool = True):
+    def kneighbors(
+        self,
+        X,
+        n_neighbors: int = 5,
+        beta: Sequence[int] | None = None,
+        return_distance: bool = True,
+    ):
         """scikit-learn style: ``(distances, indices)`` of shape ``(n_queries, n_neighbors)``.
 
         Rows follow the β rule (same-β shapes first); ``beta`` defaults to 0 for every query.
@@ -203,8 +222,13 @@ class ShapeIndex:
 
     # -- index folders ----------------------------------------------------------------------
     @classmethod
-    def load(cls, folder: str | os.PathLike, descriptor: str | None = None,
-             metric: str = "euclidean", group_by_beta: bool | None = None) -> ShapeIndex:
+    def load(
+        cls,
+        folder: str | os.PathLike,
+        descriptor: str | None = None,
+        metric: str = "euclidean",
+        group_by_beta: bool | None = None,
+    ) -> ShapeIndex:
         """Load an index folder written by :func:`retrieval.indexing.build_index`.
 
         Parameters
@@ -225,8 +249,10 @@ class ShapeIndex:
                 f"unknown descriptor {descriptor!r}; choose from {', '.join(DESCRIPTOR_COLUMNS)}"
             )
         if descriptor != "trivial" and params.descriptor != "multi":
-            raise QueryError(f"{folder} was indexed with the trivial descriptor only; "
-                             f"{descriptor!r} needs an index built with --descriptor multi")
+            raise QueryError(
+                f"{folder} was indexed with the trivial descriptor only; "
+                f"{descriptor!r} needs an index built with --descriptor multi"
+            )
         shapes = store.read_table("shapes")
         if shapes.empty:
             raise IndexStoreError(f"{folder} holds no indexed shapes")
@@ -247,8 +273,12 @@ class ShapeIndex:
 
     def describe(self, beta: int | None = None) -> dict:
         """Parameters of the searched descriptor (the ``descriptor`` object of the JSON)."""
-        doc = {**(self.params_.as_dict() if self.params_ else {}),
-               "form": self.descriptor_, "metric": self.metric, "group_by_beta": self.grouped_}
+        doc = {
+            **(self.params_.as_dict() if self.params_ else {}),
+            "form": self.descriptor_,
+            "metric": self.metric,
+            "group_by_beta": self.grouped_,
+        }
         if self.params_ is not None:
             doc["index_descriptor"] = doc.pop("descriptor")
         if beta is not None:
@@ -290,29 +320,52 @@ class ShapeIndex:
         if top < 1:
             raise QueryError(f"top must be positive, got {top}")
         nb = self.rank(x, beta, top)
-        meta = (self.shapes_ if self.shapes_ is not None else
-                pd.DataFrame({"id": [str(i) for i in range(self.n_samples_)], "path": None,
-                              "label": None, "beta": self.beta_}))
+        meta = (
+            self.shapes_
+            if self.shapes_ is not None
+            else pd.DataFrame(
+                {
+                    "id": [str(i) for i in range(self.n_samples_)],
+                    "path": None,
+                    "label": None,
+                    "beta": self.beta_,
+                }
+            )
+        )
         sel = meta.iloc[nb.indices]
-        return pd.DataFrame({
-            "rank": np.arange(1, len(nb.indices) + 1), "id": sel["id"].to_numpy(),
-            "label": sel["label"].to_numpy(), "distance": nb.distances,
-            "beta": sel["beta"].to_numpy(),
-            "same_beta": sel["beta"].to_numpy() == int(beta),
-            "path": sel["path"].to_numpy(),
-        })
+        return pd.DataFrame(
+            {
+                "rank": np.arange(1, len(nb.indices) + 1),
+                "id": sel["id"].to_numpy(),
+                "label": sel["label"].to_numpy(),
+                "distance": nb.distances,
+                "beta": sel["beta"].to_numpy(),
+                "same_beta": sel["beta"].to_numpy() == int(beta),
+                "path": sel["path"].to_numpy(),
+            }
+        )
 
     def query_document(self, mesh: str | os.PathLike, top: int = 10) -> dict:
         """The JSON document of ``bundledna query``."""
         table = self.query(mesh, top)
         results = [
-            {"rank": int(r.rank), "id": str(r.id), "path": str(r.path),
-             "label": None if pd.isna(r.label) else str(r.label), "distance": float(r.distance),
-             "beta": int(r.beta), "same_beta": bool(r.same_beta)}
+            {
+                "rank": int(r.rank),
+                "id": str(r.id),
+                "path": str(r.path),
+                "label": None if pd.isna(r.label) else str(r.label),
+                "distance": float(r.distance),
+                "beta": int(r.beta),
+                "same_beta": bool(r.same_beta),
+            }
             for r in table.itertuples(index=False)
         ]
-        return {"query": str(mesh), "index": self.folder_,
-                "descriptor": self.describe(table.attrs["beta"]), "results": results}
+        return {
+            "query": str(mesh),
+            "index": self.folder_,
+            "descriptor": self.describe(table.attrs["beta"]),
+            "results": results,
+        }
 
 
 def _check_shapes(path, shapes: pd.DataFrame, col: pd.Series, k: int) -> None:
@@ -335,8 +388,9 @@ def _check_shapes(path, shapes: pd.DataFrame, col: pd.Series, k: int) -> None:
             )
 
 
-def load_index(folder: str | os.PathLike, descriptor: str | None = None,
-               metric: str = "euclidean") -> ShapeIndex:
+def load_index(
+    folder: str | os.PathLike, descriptor: str | None = None, metric: str = "euclidean"
+) -> ShapeIndex:
     """Shorthand for :meth:`ShapeIndex.load`."""
     return ShapeIndex.load(folder, descriptor=descriptor, metric=metric)
 

@@ -68,16 +68,23 @@ SHAPES_SCHEMA = pa.schema(
     ]
 )
 SPECTRA_SCHEMA = pa.schema(
-    [("shape", pa.string()), ("chi", pa.string()), ("i", pa.int32()),
-     ("eigenvalue", pa.float64())]
+    [("shape", pa.string()), ("chi", pa.string()), ("i", pa.int32()), ("eigenvalue", pa.float64())]
 )
 FAILURES_SCHEMA = pa.schema(
     [("id", pa.string()), ("path", pa.string()), ("sha256", pa.string()), ("error", pa.string())]
 )
 TABLES = {"shapes": SHAPES_SCHEMA, "spectra": SPECTRA_SCHEMA, "failures": FAILURES_SCHEMA}
 
-VERSIONED_PACKAGES = ("bundledna", "numpy", "scipy", "libigl", "cholespy", "scikit-learn",
-                      "pandas", "pyarrow")
+VERSIONED_PACKAGES = (
+    "bundledna",
+    "numpy",
+    "scipy",
+    "libigl",
+    "cholespy",
+    "scikit-learn",
+    "pandas",
+    "pyarrow",
+)
 
 
 class IndexStoreError(ValueError):
@@ -142,11 +149,15 @@ class IndexParams:
         from descriptors.topology import GENERATOR_METHODS
 
         if self.normalization not in NORMALIZATIONS:
-            raise ValueError(f"unknown normalization {self.normalization!r}; choose from "
-                             f"{', '.join(NORMALIZATIONS)}")
+            raise ValueError(
+                f"unknown normalization {self.normalization!r}; choose from "
+                f"{', '.join(NORMALIZATIONS)}"
+            )
         if self.generators not in GENERATOR_METHODS:
-            raise ValueError(f"unknown generators {self.generators!r}; choose from "
-                             f"{', '.join(GENERATOR_METHODS)}")
+            raise ValueError(
+                f"unknown generators {self.generators!r}; choose from "
+                f"{', '.join(GENERATOR_METHODS)}"
+            )
 
     def _check_types(self) -> None:
         # a manifest is user-editable JSON: "k": "50" or "k": 5.5 must be a clear error, not a
@@ -376,8 +387,11 @@ class IndexStore:
         missing = [n for n in schema.names if n not in found.names]
         extra = [n for n in found.names if n not in schema.names]
         if missing or extra:
-            what = (f"missing column(s) {', '.join(missing)}" if missing
-                    else f"unexpected column(s) {', '.join(extra)}")
+            what = (
+                f"missing column(s) {', '.join(missing)}"
+                if missing
+                else f"unexpected column(s) {', '.join(extra)}"
+            )
             raise IndexStoreError(f"{path}: damaged table, {what}; {hint}")
         for want in schema:
             got = found.field(want.name)

@@ -18,8 +18,9 @@ def _check_doc(doc, beta):
     assert set(doc) >= {"mesh", "generators", "bundles", "selected"}
     assert doc["mesh"]["beta"] == beta and isinstance(doc["mesh"]["vertices"], int)
     assert [g["index"] for g in doc["generators"]] == list(range(beta))
-    assert all(g["kind"] in ("loop", "path") and isinstance(g["vertices"], list)
-               for g in doc["generators"])
+    assert all(
+        g["kind"] in ("loop", "path") and isinstance(g["vertices"], list) for g in doc["generators"]
+    )
     for b in doc["bundles"]:
         assert isinstance(b["chi"], str) and len(b["chi"]) == beta
         assert isinstance(b["eigenvalue"], float) and b["eigenvalue"] > 0

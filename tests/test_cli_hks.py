@@ -24,8 +24,24 @@ def torus_off(tmp_path_factory):
 
 def test_csv_and_ply(torus_off, tmp_path, capsys):
     out, ply, js = tmp_path / "h.csv", tmp_path / "h.ply", tmp_path / "h.json"
-    rc = main(["hks", str(torus_off), "--k", "40", "--auto", "5", "--out", str(out),
-               "--ply", str(ply), "--time-index", "1", "--json", str(js)])
+    rc = main(
+        [
+            "hks",
+            str(torus_off),
+            "--k",
+            "40",
+            "--auto",
+            "5",
+            "--out",
+            str(out),
+            "--ply",
+            str(ply),
+            "--time-index",
+            "1",
+            "--json",
+            str(js),
+        ]
+    )
     cap = capsys.readouterr()
     assert rc == 0 and cap.out == ""  # results in files, summary on stderr
     assert "done in" in cap.err
@@ -91,8 +107,22 @@ def test_missing_mesh_exit_1(tmp_path, capsys):
 def test_kitten_end_to_end(tmp_path, capsys):
     mesh = shared_mesh("kitten.off")
     npz, ply = tmp_path / "k.npz", tmp_path / "k.ply"
-    rc = main(["hks", str(mesh), "--k", "60", "--auto", "8", "--out", str(npz),
-               "--ply", str(ply), "--ply-bundle", "10"])
+    rc = main(
+        [
+            "hks",
+            str(mesh),
+            "--k",
+            "60",
+            "--auto",
+            "8",
+            "--out",
+            str(npz),
+            "--ply",
+            str(ply),
+            "--ply-bundle",
+            "10",
+        ]
+    )
     assert rc == 0
     with np.load(npz, allow_pickle=False) as z:
         H, t = z["hks"], z["times"]

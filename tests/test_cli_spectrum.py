@@ -24,8 +24,16 @@ def torus_file(tmp_path):
 def check_contract(doc, k, beta, n_bundles):
     assert set(doc) >= {"mesh", "order", "k", "boundary_condition", "generators", "bundles"}
     assert set(doc["mesh"]) >= {
-        "path", "vertices", "faces", "components", "boundary_loops", "euler_characteristic",
-        "orientable", "genus", "beta", "area",
+        "path",
+        "vertices",
+        "faces",
+        "components",
+        "boundary_loops",
+        "euler_characteristic",
+        "orientable",
+        "genus",
+        "beta",
+        "area",
     }
     assert doc["mesh"]["beta"] == beta and doc["k"] == k
     assert len(doc["generators"]) == beta
@@ -99,7 +107,8 @@ def test_process_exit_code(torus_file):
 
     r = subprocess.run(
         [sys.executable, "-m", "bundledna.cli", "spectrum", str(torus_file), "--k", "0"],
-        capture_output=True, text=True,
+        capture_output=True,
+        text=True,
     )
     assert r.returncode == 1 and r.stderr.startswith("error:") and r.stdout == ""
     assert np.isfinite(1.0)

@@ -233,8 +233,16 @@ def test_scale_invariant_hks_under_scaling():
     sp1 = solve_bundles(prepare(V, F), 60, "01").bundles[0]
     sp2 = solve_bundles(prepare(V * 2.5, F), 60, "01").bundles[0]
     tt = [0.5]
-    assert np.max(np.abs(hks_values(sp1.eigenvalues, sp1.eigenvectors, tt)
-                         / hks_values(sp2.eigenvalues, sp2.eigenvectors, tt) - 1)) > 0.1
+    assert (
+        np.max(
+            np.abs(
+                hks_values(sp1.eigenvalues, sp1.eigenvectors, tt)
+                / hks_values(sp2.eigenvalues, sp2.eigenvectors, tt)
+                - 1
+            )
+        )
+        > 0.1
+    )
 
 
 def test_bad_inputs():

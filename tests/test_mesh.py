@@ -46,8 +46,14 @@ def test_non_orientable_and_bounded_invariants():
 
 @pytest.mark.parametrize(
     "name, genus, loops, beta",
-    [("kitten.off", 1, 0, 2), ("eight.off", 2, 0, 4), ("chipped-torus.obj", 1, 1, 2),
-     ("train-station.off", 0, 2, 1), ("spot.obj", 0, 0, 0), ("fertility.obj", 4, 0, 8)],
+    [
+        ("kitten.off", 1, 0, 2),
+        ("eight.off", 2, 0, 4),
+        ("chipped-torus.obj", 1, 1, 2),
+        ("train-station.off", 0, 2, 1),
+        ("spot.obj", 0, 0, 0),
+        ("fertility.obj", 4, 0, 8),
+    ],
 )
 def test_shared_mesh_invariants(name, genus, loops, beta):
     V, F = read_mesh(shared_mesh(name))

@@ -78,8 +78,9 @@ def test_gauge_matters_negative_control(torus):
     """Reading the gauge coefficients as a plain function gives a boundary (class 0)."""
     problem, spectra = torus
     for b in spectra.bundles[1:]:
-        z = zero_set(problem.V, problem.discretization, b.eigenvectors[:, 0], None,
-                     problem.generators)
+        z = zero_set(
+            problem.V, problem.discretization, b.eigenvectors[:, 0], None, problem.generators
+        )
         assert not z.cls.any()
         assert z.class_chi != b.chi
 
@@ -178,7 +179,8 @@ def test_higher_order_torus(order):
     # curved P2/P3 zero sets on a 16-gon tube: polygonal error ~ 0.6 %
     assert bundle_zero_set(problem, around_axis).length == pytest.approx(2 * np.pi * r, rel=0.02)
     assert bundle_zero_set(problem, around_tube).length == pytest.approx(
-        2 * np.pi * (R - r), rel=0.02)
+        2 * np.pi * (R - r), rel=0.02
+    )
 
 
 @pytest.mark.parametrize("name", ["kitten.off", "eight.off"])

@@ -24,11 +24,17 @@ def _img(path):
 def test_scalar_png_size_and_content(torus, tmp_path):
     V, F = torus
     f = np.cos(np.arctan2(V[:, 1], V[:, 0]))
-    curve = np.column_stack([1.4 * np.cos(np.linspace(0, 2 * np.pi, 50)),
-                             1.4 * np.sin(np.linspace(0, 2 * np.pi, 50)), np.zeros(50)])
+    curve = np.column_stack(
+        [
+            1.4 * np.cos(np.linspace(0, 2 * np.pi, 50)),
+            1.4 * np.sin(np.linspace(0, 2 * np.pi, 50)),
+            np.zeros(50),
+        ]
+    )
     out = tmp_path / "t.png"
-    render_scalar(V, F, f, out, diverging=True, contours=5, curves=[curve], title="t",
-                  size_px=(320, 240))
+    render_scalar(
+        V, F, f, out, diverging=True, contours=5, curves=[curve], title="t", size_px=(320, 240)
+    )
     assert matplotlib.get_backend().lower() == "agg"  # runs with no display
     img = _img(out)
     assert img.shape[:2] == (240, 320)

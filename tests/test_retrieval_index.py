@@ -43,8 +43,13 @@ def dataset(tmp_path):
 
 def test_dataset_folder_labels_and_hashes(dataset):
     ds = load_dataset(dataset)
-    assert list(ds["id"]) == ["sphere/a.obj", "sphere/b.obj", "sphere/bad.off", "torus/a.obj",
-                              "torus/b.obj"]
+    assert list(ds["id"]) == [
+        "sphere/a.obj",
+        "sphere/b.obj",
+        "sphere/bad.off",
+        "torus/a.obj",
+        "torus/b.obj",
+    ]
     assert list(ds["label"]) == ["sphere"] * 3 + ["torus"] * 2
     assert all(len(h) == 64 for h in ds["sha256"])
 
@@ -52,7 +57,7 @@ def test_dataset_folder_labels_and_hashes(dataset):
 def test_dataset_manifest_relative_to_its_folder(dataset, tmp_path):
     man = tmp_path / "m" / "list.csv"
     man.parent.mkdir()
-    man.write_text("path,label\n../ds/torus/a.obj,ring\n" f"{dataset / 'sphere/a.obj'},\n")
+    man.write_text(f"path,label\n../ds/torus/a.obj,ring\n{dataset / 'sphere/a.obj'},\n")
     ds = load_dataset(man)
     by_id = ds.set_index("id")
     assert by_id.loc["../ds/torus/a.obj", "path"] == str(dataset / "torus/a.obj")
@@ -69,11 +74,15 @@ def test_tables_schema_and_no_pickle(dataset, tmp_path):
     s = build_index(dataset, out, PARAMS)
     assert (s.indexed, s.failed, s.computed) == (4, 1, 5)
     files = sorted(p.name for p in out.iterdir())
-    assert files == [".lock", "failures.parquet", "manifest.json", "shapes.parquet",
-                     "spectra.parquet"]
+    assert files == [
+        ".lock",
+        "failures.parquet",
+        "manifest.json",
+        "shapes.parquet",
+        "spectra.parquet",
+    ]
     shapes = pq.read_table(out / "shapes.parquet").to_pandas()
-    for col in ("id", "path", "sha256", "label", "beta", "genus", "area", "vertices",
-                "descriptor"):
+    for col in ("id", "path", "sha256", "label", "beta", "genus", "area", "vertices", "descriptor"):
         assert col in shapes.columns
     torus = shapes.set_index("id").loc["torus/a.obj"]
     assert torus["beta"] == 2 and torus["genus"] == 1 and torus["bundles"] == 4
@@ -89,7 +98,7 @@ def test_tables_schema_and_no_pickle(dataset, tmp_path):
     assert man["versions"]["numpy"] == np.__version__
     for p in out.iterdir():  # nothing pickled: Parquet magic or JSON text
         head = p.read_bytes()[:4]
-        assert head in (b"PAR1", b"{\n \"") or p.name == ".lock", p.name
+        assert head in (b"PAR1", b'{\n "') or p.name == ".lock", p.name
 
 
 def test_cache_second_run_computes_nothing_and_new_file_once(dataset, tmp_path):
@@ -151,9 +160,21 @@ def test_lock_refuses_a_second_indexer(dataset, tmp_path):
             build_index(dataset, out, PARAMS)
         # another process gets the same clear error, as a one-line CLI user error (exit 1)
         proc = subprocess.run(
-            [sys.executable, "-m", "bundledna.cli", "index", str(dataset), "--out", str(out),
-             "--k", "6", "--no-progress"],
-            capture_output=True, text=True, timeout=120,
+            [
+                sys.executable,
+                "-m",
+                "bundledna.cli",
+                "index",
+                str(dataset),
+                "--out",
+                str(out),
+                "--k",
+                "6",
+                "--no-progress",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=120,
         )
         assert proc.returncode == 1
         assert proc.stderr.strip().splitlines()[-1].startswith("error: index")
@@ -164,8 +185,21 @@ def test_lock_refuses_a_second_indexer(dataset, tmp_path):
 def test_cli_exit_status_and_summary(dataset, tmp_path, capsys):
     out = tmp_path / "idx"
     # one bad mesh among five: exit 0, the summary counts it
-    rc = main(["index", str(dataset), "--out", str(out), "--k", "6", "--descriptor", "multi",
-               "--no-progress", "--json", str(tmp_path / "s.json")])
+    rc = main(
+        [
+            "index",
+            str(dataset),
+            "--out",
+            str(out),
+            "--k",
+            "6",
+            "--descriptor",
+            "multi",
+            "--no-progress",
+            "--json",
+            str(tmp_path / "s.json"),
+        ]
+    )
     err = capsys.readouterr().err
     assert rc == 0
     assert "4 shapes indexed, 1 failed" in err and "failed: sphere/bad.off" in err
@@ -173,8 +207,20 @@ def test_cli_exit_status_and_summary(dataset, tmp_path, capsys):
     assert doc["indexed"] == 4 and doc["failed"] == 1
     assert doc["failures"][0]["id"] == "sphere/bad.off"
     # --strict: any failure is exit 1
-    rc = main(["index", str(dataset), "--out", str(out), "--k", "6", "--descriptor", "multi",
-               "--no-progress", "--strict"])
+    rc = main(
+        [
+            "index",
+            str(dataset),
+            "--out",
+            str(out),
+            "--k",
+            "6",
+            "--descriptor",
+            "multi",
+            "--no-progress",
+            "--strict",
+        ]
+    )
     assert rc == 1
     # nothing indexable: exit 1
     only_bad = tmp_path / "bad"

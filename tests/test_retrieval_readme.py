@@ -29,16 +29,18 @@ def test_readme_query_script_runs(tmp_path):
     ds = tmp_path / "ds"
     for name, r in (("a", 0.3), ("b", 0.45)):
         (ds / "torus").mkdir(parents=True, exist_ok=True)
-        igl.write_triangle_mesh(str(ds / "torus" / f"{name}.obj"),
-                                *torus_of_revolution(1.0, r, 18, 8))
+        igl.write_triangle_mesh(
+            str(ds / "torus" / f"{name}.obj"), *torus_of_revolution(1.0, r, 18, 8)
+        )
     (ds / "sphere").mkdir()
     igl.write_triangle_mesh(str(ds / "sphere" / "a.obj"), *sphere(1))
     build_index(ds, tmp_path / "shapes.idx", IndexParams(descriptor="multi", k=6))
     V, F = torus_of_revolution(1.0, 0.3, 18, 8)
     igl.write_triangle_mesh(str(tmp_path / "query.obj"), rigid_motion(V, seed=0), F)
     (tmp_path / "script.py").write_text(script)
-    proc = subprocess.run([sys.executable, "script.py"], cwd=tmp_path, capture_output=True,
-                          text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "script.py"], cwd=tmp_path, capture_output=True, text=True, timeout=120
+    )
     assert proc.returncode == 0, proc.stderr
     assert "best match: torus/a.obj (torus)" in proc.stdout
     assert "query: beta = 2" in proc.stdout

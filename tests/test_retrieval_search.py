@@ -84,8 +84,17 @@ def test_copy_of_a_shape_is_found_first(variants, copy, descriptor):
 
 def test_query_command_json(variants, tmp_path, capsys):
     out = tmp_path / "q.json"
-    rc = main(["query", str(variants / "idx"), str(variants / "q" / "remeshed.obj"), "--top", "8",
-               "--json", str(out)])
+    rc = main(
+        [
+            "query",
+            str(variants / "idx"),
+            str(variants / "q" / "remeshed.obj"),
+            "--top",
+            "8",
+            "--json",
+            str(out),
+        ]
+    )
     assert rc == 0
     doc = json.loads(out.read_text())
     assert set(doc) >= {"query", "descriptor", "results"}
@@ -97,8 +106,10 @@ def test_query_command_json(variants, tmp_path, capsys):
     # the 4 tori (beta 2) come first, then the genus-0 shapes, marked as other beta
     assert [x["same_beta"] for x in r] == [True] * 4 + [False] * 4
     assert "thin/a.obj" in capsys.readouterr().err
-    assert main(["query", str(variants / "idx"), str(variants / "q" / "remeshed.obj"),
-                 "--top", "0"]) == 1
+    assert (
+        main(["query", str(variants / "idx"), str(variants / "q" / "remeshed.obj"), "--top", "0"])
+        == 1
+    )
 
 
 def test_evaluate_command_json_and_plot(variants, tmp_path):

@@ -53,8 +53,10 @@ def test_invariant_forms_do_not_depend_on_generators(variants, form, normalizati
 
 def test_generator_variants_really_differ(variants):
     # otherwise the test above proves nothing: the generator loops differ ...
-    g = [tuple(map(tuple, (x.edges for x in s.problem.generators.generators)))
-         for s in variants.values()]
+    g = [
+        tuple(map(tuple, (x.edges for x in s.problem.generators.generators)))
+        for s in variants.values()
+    ]
     assert len({tuple(map(len, x)) for x in g} | {x for x in g}) > 1
     # ... and so does the labelled form, which is only a permutation of the same blocks
     ref = shape_dna(variants["shortest"], K, "labelled").values.reshape(-1, K)
@@ -83,8 +85,11 @@ def test_rigid_motion_and_uniform_scaling(genus2, variants):
         np.testing.assert_allclose(shape_dna(moved, K, form).values, d0.values, rtol=1e-8)
         np.testing.assert_allclose(shape_dna(scaled, K, form).values, d0.values, rtol=1e-8)
         # "none" keeps the scale, so it must change by 1/s²
-        np.testing.assert_allclose(shape_dna(scaled, K, form, "none").values,
-                                   shape_dna(ref, K, form, "none").values / s**2, rtol=1e-8)
+        np.testing.assert_allclose(
+            shape_dna(scaled, K, form, "none").values,
+            shape_dna(ref, K, form, "none").values / s**2,
+            rtol=1e-8,
+        )
 
 
 def test_forms_drop_only_the_trivial_zero(variants):
@@ -92,7 +97,7 @@ def test_forms_drop_only_the_trivial_zero(variants):
     lam0 = s.bundles[0].eigenvalues
     d = shape_dna(s, K, "labelled", "none")
     blocks = d.values.reshape(-1, K)
-    np.testing.assert_allclose(blocks[0], lam0[1:K + 1])  # λ_0 = 0 dropped
+    np.testing.assert_allclose(blocks[0], lam0[1 : K + 1])  # λ_0 = 0 dropped
     for b, blk in zip(s.bundles[1:], blocks[1:], strict=True):
         np.testing.assert_allclose(blk, b.eigenvalues[:K])  # nothing dropped
     pooled = shape_dna(s, K, "pooled", "none").values

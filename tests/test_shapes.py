@@ -63,9 +63,13 @@ def _gauge(F: np.ndarray, S: np.ndarray) -> np.ndarray:
     s = np.concatenate(flips)
     N = 3 * m
     A = sp.coo_matrix(
-        (np.ones(4 * r.size), (np.concatenate([r, r + N, r, r + N]),
-                               np.concatenate([c + N * s, c + N * (1 - s), c + N * s,
-                                               c + N * (1 - s)]))),
+        (
+            np.ones(4 * r.size),
+            (
+                np.concatenate([r, r + N, r, r + N]),
+                np.concatenate([c + N * s, c + N * (1 - s), c + N * s, c + N * (1 - s)]),
+            ),
+        ),
         shape=(2 * N, 2 * N),
     )
     _, lab = connected_components(A, directed=False)
@@ -112,8 +116,7 @@ def _p1_matrices(F: np.ndarray, L: np.ndarray, sigma: np.ndarray) -> tuple[sp.cs
 
 
 def _boundary_vertices(F: np.ndarray) -> np.ndarray:
-    E, counts = np.unique(np.sort(_sides(F)[0].reshape(-1, 2), axis=1), axis=0,
-                          return_counts=True)
+    E, counts = np.unique(np.sort(_sides(F)[0].reshape(-1, 2), axis=1), axis=0, return_counts=True)
     return np.unique(E[counts == 1])
 
 
@@ -154,8 +157,7 @@ FLAT = {
 
 
 def _n_boundary_loops(F):
-    E, counts = np.unique(np.sort(_sides(F)[0].reshape(-1, 2), axis=1), axis=0,
-                          return_counts=True)
+    E, counts = np.unique(np.sort(_sides(F)[0].reshape(-1, 2), axis=1), axis=0, return_counts=True)
     B = E[counts == 1]
     if len(B) == 0:
         return 0
@@ -210,12 +212,15 @@ def test_klein_seam_lengths_unlike_display():
     assert np.allclose(np.sort(np.unique(np.round(L, 12))), [0.25, np.sqrt(2) / 4])
 
 
-@pytest.mark.parametrize("kind,chis", [
-    ("torus", [(0, 0), (1, 0), (0, 1), (1, 1)]),
-    ("cylinder", [(0,), (1,)]),
-    ("klein", [(0, 0), (1, 0), (0, 1), (1, 1)]),
-    ("moebius", [(0,), (1,)]),
-])
+@pytest.mark.parametrize(
+    "kind,chis",
+    [
+        ("torus", [(0, 0), (1, 0), (0, 1), (1, 1)]),
+        ("cylinder", [(0,), (1,)]),
+        ("klein", [(0, 0), (1, 0), (0, 1), (1, 1)]),
+        ("moebius", [(0,), (1,)]),
+    ],
+)
 def test_seam_loops_holonomy(kind, chis):
     nx, ny = 6, 8
     _, F, _ = FLAT[kind][0](1.0, 1.0, nx, ny)
@@ -274,8 +279,9 @@ def test_flat_cylinder_spectra(bc):
     _, F, L = shapes.flat_cylinder(a, h, nx, ny)
     exact = {c: shapes.flat_cylinder_eigenvalues(a, h, c, K_EIG, bc) for c in (0, 1)}
     for c in (0, 1):
-        fem, _ = _bundle_eigs(F, L, _transition_set("cylinder", nx, ny, (c,)), K_EIG,
-                              dirichlet=bc == "dirichlet")
+        fem, _ = _bundle_eigs(
+            F, L, _transition_set("cylinder", nx, ny, (c,)), K_EIG, dirichlet=bc == "dirichlet"
+        )
         _check(fem, exact[c], [exact[1 - c]])
 
 
@@ -297,8 +303,9 @@ def test_flat_moebius_spectra(bc):
     _, F, L = shapes.flat_moebius_strip(a, h, nx, ny)
     exact = {c: shapes.flat_moebius_eigenvalues(a, h, c, K_EIG, bc) for c in (0, 1)}
     for c in (0, 1):
-        fem, _ = _bundle_eigs(F, L, _transition_set("moebius", nx, ny, (c,)), K_EIG,
-                              dirichlet=bc == "dirichlet")
+        fem, _ = _bundle_eigs(
+            F, L, _transition_set("moebius", nx, ny, (c,)), K_EIG, dirichlet=bc == "dirichlet"
+        )
         _check(fem, exact[c], [exact[1 - c]])
 
 
@@ -307,23 +314,29 @@ def test_double_cover_identities():
     # the Möbius bundles together give the cylinder of circumference 2a.
     a, b, k = 1.0, 0.8, 40
     for c1 in (0, 1):
-        merged = np.sort(np.concatenate([shapes.flat_klein_bottle_eigenvalues(a, b, (c0, c1), k)
-                                         for c0 in (0, 1)]))[:k]
+        merged = np.sort(
+            np.concatenate(
+                [shapes.flat_klein_bottle_eigenvalues(a, b, (c0, c1), k) for c0 in (0, 1)]
+            )
+        )[:k]
         assert np.allclose(merged, shapes.flat_torus_eigenvalues(2 * a, b, (0, c1), k))
     for bc in ("neumann", "dirichlet"):
-        merged = np.sort(np.concatenate([shapes.flat_moebius_eigenvalues(a, 0.6, c, k, bc)
-                                         for c in (0, 1)]))[:k]
+        merged = np.sort(
+            np.concatenate([shapes.flat_moebius_eigenvalues(a, 0.6, c, k, bc) for c in (0, 1)])
+        )[:k]
         assert np.allclose(merged, shapes.flat_cylinder_eigenvalues(2 * a, 0.6, 0, k, bc))
 
 
 def test_analytic_formulas_small_cases():
-    assert np.allclose(shapes.flat_torus_eigenvalues(1, 1, (0, 0), 5),
-                       [0] + [4 * np.pi**2] * 4)
+    assert np.allclose(shapes.flat_torus_eigenvalues(1, 1, (0, 0), 5), [0] + [4 * np.pi**2] * 4)
     assert np.allclose(shapes.flat_torus_eigenvalues(1, 1, (1, 1), 4), [2 * np.pi**2] * 4)
-    assert np.allclose(shapes.flat_cylinder_eigenvalues(1, 1, 0, 4, "dirichlet"),
-                       np.pi**2 * np.array([1, 4, 5, 5]))
-    assert np.allclose(shapes.flat_cylinder_eigenvalues(2, 1, 1, 2, ("neumann", "dirichlet")),
-                       [(np.pi / 2) ** 2 + (np.pi / 2) ** 2] * 2)
+    assert np.allclose(
+        shapes.flat_cylinder_eigenvalues(1, 1, 0, 4, "dirichlet"), np.pi**2 * np.array([1, 4, 5, 5])
+    )
+    assert np.allclose(
+        shapes.flat_cylinder_eigenvalues(2, 1, 1, 2, ("neumann", "dirichlet")),
+        [(np.pi / 2) ** 2 + (np.pi / 2) ** 2] * 2,
+    )
     # Trivial Klein bottle: constants, then x-only functions of period a.
     ev = shapes.flat_klein_bottle_eigenvalues(1.0, 0.1, (0, 0), 3)
     assert np.allclose(ev, [0, 4 * np.pi**2, 4 * np.pi**2])
@@ -348,8 +361,10 @@ def test_torus_of_revolution_mesh():
     assert 0.9 * vol < _signed_volume(V, F) < vol
     i, j = 3, 5
     u, v = 2 * np.pi * i / nu, 2 * np.pi * j / nv
-    assert np.allclose(V[i * nv + j], [(R + r * np.cos(v)) * np.cos(u),
-                                       (R + r * np.cos(v)) * np.sin(u), r * np.sin(v)])
+    assert np.allclose(
+        V[i * nv + j],
+        [(R + r * np.cos(v)) * np.cos(u), (R + r * np.cos(v)) * np.sin(u), r * np.sin(v)],
+    )
     par, mer = shapes.torus_loops(nu, nv)
     assert np.allclose(np.hypot(V[par, 0], V[par, 1]), R + r) and np.allclose(V[par, 2], 0)
     assert np.allclose(V[mer, 1], 0) and np.allclose(np.hypot(V[mer, 0] - R, V[mer, 2]), r)
@@ -365,8 +380,10 @@ def test_torus_of_revolution_bundles_match_sturm_liouville():
     S_mer = np.column_stack([par, np.roll(par, -1)])
     k = 10
     for chi in [(0, 0), (1, 0), (0, 1), (1, 1)]:
-        S = np.concatenate([s for s, c in zip((S_par, S_mer), chi, strict=True) if c]
-                           or [np.zeros((0, 2), np.int64)])
+        S = np.concatenate(
+            [s for s, c in zip((S_par, S_mer), chi, strict=True) if c]
+            or [np.zeros((0, 2), np.int64)]
+        )
         fem, sigma = _bundle_eigs(F, L, S, k)
         assert [_holonomy(F, sigma, par), _holonomy(F, sigma, mer)] == list(chi)
         ref = torus_of_revolution_eigenvalues(R, r, chi, k, n_elements=64, order=3)
@@ -421,8 +438,9 @@ def test_genus_surface_seed_determinism_and_remesh():
 
 
 def _same_connectivity(F1, F2):
-    return F1.shape == F2.shape and np.array_equal(np.unique(np.sort(F1, axis=1), axis=0),
-                                                   np.unique(np.sort(F2, axis=1), axis=0))
+    return F1.shape == F2.shape and np.array_equal(
+        np.unique(np.sort(F1, axis=1), axis=0), np.unique(np.sort(F2, axis=1), axis=0)
+    )
 
 
 def test_remesh_changes_connectivity_keeps_topology():
@@ -483,12 +501,15 @@ def test_bend_is_near_isometric():
     assert abs(a1 - a0) < 0.01 * a0
 
 
-@pytest.mark.parametrize("kind,chi", [("klein", (1, 0)), ("klein", (0, 1)), ("moebius", (1,)),
-                                      ("moebius", (0,))])
+@pytest.mark.parametrize(
+    "kind,chi", [("klein", (1, 0)), ("klein", (0, 1)), ("moebius", (1,)), ("moebius", (0,))]
+)
 def test_flat_nonorientable_spectra_converge_quadratically(kind, chi):
     # A wrong formula would leave an error that does not shrink like h².
-    make, ev = {"klein": (shapes.flat_klein_bottle, shapes.flat_klein_bottle_eigenvalues),
-                "moebius": (shapes.flat_moebius_strip, shapes.flat_moebius_eigenvalues)}[kind]
+    make, ev = {
+        "klein": (shapes.flat_klein_bottle, shapes.flat_klein_bottle_eigenvalues),
+        "moebius": (shapes.flat_moebius_strip, shapes.flat_moebius_eigenvalues),
+    }[kind]
     errs = []
     for n in (16, 32):
         _, F, L = make(1.0, 0.8, n, n)

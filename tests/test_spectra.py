@@ -61,9 +61,14 @@ def flat_torus_errors(n, order, k=20):
     }, 1.0 / n
 
 
-@pytest.mark.parametrize("order, levels, expected", [
-    (1, (8, 16, 32), 2.0), (2, (6, 12, 24), 4.0), (3, (4, 8, 16), 6.0),
-])
+@pytest.mark.parametrize(
+    "order, levels, expected",
+    [
+        (1, (8, 16, 32), 2.0),
+        (2, (6, 12, 24), 4.0),
+        (3, (4, 8, 16), 6.0),
+    ],
+)
 def test_flat_torus_all_bundles_converge_at_the_right_order(order, levels, expected):
     errs, hs = zip(*(flat_torus_errors(n, order) for n in levels), strict=True)
     for chi in errs[0]:

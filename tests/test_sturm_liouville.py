@@ -15,8 +15,11 @@ from descriptors.sturm_liouville import (
 
 def _flat_torus(a, b, chi, k):
     m = np.arange(-30, 31)
-    lam = 4 * np.pi**2 * ((m[:, None] + chi[0] / 2) ** 2 / a**2
-                          + (m[None, :] + chi[1] / 2) ** 2 / b**2)
+    lam = (
+        4
+        * np.pi**2
+        * ((m[:, None] + chi[0] / 2) ** 2 / a**2 + (m[None, :] + chi[1] / 2) ** 2 / b**2)
+    )
     return np.sort(lam.ravel())[:k]
 
 
@@ -56,8 +59,12 @@ def test_convergence_order_constant(order, expected, antiperiodic):
     L, beta, c = 2.0, 0.5, 0.7
     m = np.arange(-10, 11) + 0.5 * antiperiodic
     exact = np.sort(beta**2 / c**2 + (2 * np.pi * m / L) ** 2)[:5]
-    errs = [np.abs(sturm_liouville_eigenvalues(_const(c), L, beta, 5, n, antiperiodic, order)
-                   - exact).max() for n in (10, 20, 40)]
+    errs = [
+        np.abs(
+            sturm_liouville_eigenvalues(_const(c), L, beta, 5, n, antiperiodic, order) - exact
+        ).max()
+        for n in (10, 20, 40)
+    ]
     rates = np.log2(np.array(errs[:-1]) / errs[1:])
     assert np.all(np.abs(rates - expected) < 0.25), rates
 
@@ -71,8 +78,10 @@ def test_convergence_order_torus(order, expected):
 
     L = 2 * np.pi * r
     ref = sturm_liouville_eigenvalues(w, L, 1.5, 6, 400, False, order=3)
-    errs = [np.abs(sturm_liouville_eigenvalues(w, L, 1.5, 6, n, False, order) - ref).max()
-            for n in (16, 32, 64)]
+    errs = [
+        np.abs(sturm_liouville_eigenvalues(w, L, 1.5, 6, n, False, order) - ref).max()
+        for n in (16, 32, 64)
+    ]
     rates = np.log2(np.array(errs[:-1]) / errs[1:])
     assert np.all(np.abs(rates - expected) < 0.3), rates
 
@@ -94,8 +103,10 @@ def test_torus_of_revolution_against_high_resolution(chi):
 
 def test_torus_bundles_differ_and_weyl():
     k = 200
-    specs = {c: torus_of_revolution_eigenvalues(1.0, 0.4, c, k, n_elements=80)
-             for c in [(0, 0), (1, 0), (0, 1), (1, 1)]}
+    specs = {
+        c: torus_of_revolution_eigenvalues(1.0, 0.4, c, k, n_elements=80)
+        for c in [(0, 0), (1, 0), (0, 1), (1, 1)]
+    }
     for c in specs:
         for d in specs:
             if c != d:

@@ -30,27 +30,52 @@ def register(sub) -> None:
         "basis of homology among them (seed Fig. 5). Writes JSON (and OBJ polylines).",
     )
     p.add_argument("mesh", metavar="MESH", help="mesh file")
-    p.add_argument("--out", metavar="JSON", default="-",
-                   help="output JSON file, '-' for stdout (default)")
-    p.add_argument("--obj", metavar="OBJ", default=None,
-                   help="also write the polylines as OBJ v/l records")
-    p.add_argument("--order", type=int, choices=(1, 2, 3), default=1,
-                   help="Lagrange element order (default 1)")
-    p.add_argument("--bundles", default="all",
-                   help="'all' (default: every nontrivial bundle, capped by --max-bundles) or "
-                   "comma-separated nontrivial CHI strings")
-    p.add_argument("--max-bundles", type=int, default=255,
-                   help="cap for --bundles all: bundles with fewest active generators first "
-                   "(default 255 = all bundles up to genus 4); 0 = no cap")
-    p.add_argument("--k", type=int, default=1,
-                   help="eigenpairs solved per bundle (the first one is used; default 1)")
-    p.add_argument("--subdivisions", type=int, default=None,
-                   help="lattice steps per edge for P2/P3 zero sets (default 2*order)")
-    p.add_argument("--generators", choices=("shortest", "bfs"), default="shortest",
-                   help="tree-cotree variant (default shortest)")
+    p.add_argument(
+        "--out", metavar="JSON", default="-", help="output JSON file, '-' for stdout (default)"
+    )
+    p.add_argument(
+        "--obj", metavar="OBJ", default=None, help="also write the polylines as OBJ v/l records"
+    )
+    p.add_argument(
+        "--order", type=int, choices=(1, 2, 3), default=1, help="Lagrange element order (default 1)"
+    )
+    p.add_argument(
+        "--bundles",
+        default="all",
+        help="'all' (default: every nontrivial bundle, capped by --max-bundles) or "
+        "comma-separated nontrivial CHI strings",
+    )
+    p.add_argument(
+        "--max-bundles",
+        type=int,
+        default=255,
+        help="cap for --bundles all: bundles with fewest active generators first "
+        "(default 255 = all bundles up to genus 4); 0 = no cap",
+    )
+    p.add_argument(
+        "--k",
+        type=int,
+        default=1,
+        help="eigenpairs solved per bundle (the first one is used; default 1)",
+    )
+    p.add_argument(
+        "--subdivisions",
+        type=int,
+        default=None,
+        help="lattice steps per edge for P2/P3 zero sets (default 2*order)",
+    )
+    p.add_argument(
+        "--generators",
+        choices=("shortest", "bfs"),
+        default="shortest",
+        help="tree-cotree variant (default shortest)",
+    )
     p.add_argument("--bc", default="neumann", help="boundary condition (default neumann)")
-    p.add_argument("--largest-component", action="store_true",
-                   help="keep the largest connected component instead of refusing several")
+    p.add_argument(
+        "--largest-component",
+        action="store_true",
+        help="keep the largest connected component instead of refusing several",
+    )
     p.set_defaults(func=run)
 
 
@@ -79,8 +104,12 @@ def run(args) -> int:
             print(f"  bundle {i + 1}/{n} chi={chi}", file=sys.stderr)
 
     sel = geometry_aware_generators(
-        problem, args.bundles, k=args.k, max_bundles=args.max_bundles or None,
-        subdivisions=args.subdivisions, progress=progress,
+        problem,
+        args.bundles,
+        k=args.k,
+        max_bundles=args.max_bundles or None,
+        subdivisions=args.subdivisions,
+        progress=progress,
     )
     doc = {
         "mesh": {"path": str(args.mesh), **info.as_dict()},
@@ -96,14 +125,18 @@ def run(args) -> int:
     if args.obj:
         write_text_atomic(Path(args.obj), polylines_obj(sel))
     for z in sel.zero_sets[:32]:
-        print(f"  chi={z.chi} eigenvalue={z.eigenvalue:.6g} length={z.length:.6g} "
-              f"class={z.class_chi} components={len(z.components)}", file=sys.stderr)
+        print(
+            f"  chi={z.chi} eigenvalue={z.eigenvalue:.6g} length={z.length:.6g} "
+            f"class={z.class_chi} components={len(z.components)}",
+            file=sys.stderr,
+        )
     if len(sel.zero_sets) > 32:
         print(f"  ... {len(sel.zero_sets) - 32} more bundles", file=sys.stderr)
     print(
         "selected basis: "
-        + ", ".join(f"{sel.zero_sets[i].chi} (length {sel.zero_sets[i].length:.4g})"
-                    for i in sel.selected)
+        + ", ".join(
+            f"{sel.zero_sets[i].chi} (length {sel.zero_sets[i].length:.4g})" for i in sel.selected
+        )
         + ("" if sel.complete else f"  [incomplete: {len(sel.selected)} of {info.beta}]")
         + f"; done in {doc['seconds']:.2f} s",
         file=sys.stderr,

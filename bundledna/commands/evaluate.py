@@ -15,14 +15,24 @@ def register(sub) -> None:
         "the Princeton Shape Benchmark measures, overall and per class.",
     )
     p.add_argument("index", metavar="INDEX", help="index folder")
-    p.add_argument("--descriptor", choices=("trivial", "multi", "ranked"), default=None,
-                   help="stored descriptor to evaluate (default: the index's own)")
-    p.add_argument("--metric", choices=("euclidean", "log"), default="euclidean",
-                   help="distance on the values or on their logarithms (default euclidean)")
-    p.add_argument("--json", metavar="OUT", default="-",
-                   help="output file, '-' for stdout (default)")
-    p.add_argument("--plot", metavar="PR.png", default=None,
-                   help="write the precision-recall curve as a PNG")
+    p.add_argument(
+        "--descriptor",
+        choices=("trivial", "multi", "ranked"),
+        default=None,
+        help="stored descriptor to evaluate (default: the index's own)",
+    )
+    p.add_argument(
+        "--metric",
+        choices=("euclidean", "log"),
+        default="euclidean",
+        help="distance on the values or on their logarithms (default euclidean)",
+    )
+    p.add_argument(
+        "--json", metavar="OUT", default="-", help="output file, '-' for stdout (default)"
+    )
+    p.add_argument(
+        "--plot", metavar="PR.png", default=None, help="write the precision-recall curve as a PNG"
+    )
     p.set_defaults(func=run)
 
 
@@ -37,6 +47,9 @@ def run(args) -> int:
     if args.plot:
         plot_precision_recall(ev, args.plot, title=f"{args.index} [{index.descriptor_}]")
     m = ev.metrics
-    print(f"{ev.shapes} shapes, {ev.classes} classes, {ev.queries} queries: "
-          + "  ".join(f"{k} {m[k]:.3f}" for k in METRIC_NAMES), file=sys.stderr)
+    print(
+        f"{ev.shapes} shapes, {ev.classes} classes, {ev.queries} queries: "
+        + "  ".join(f"{k} {m[k]:.3f}" for k in METRIC_NAMES),
+        file=sys.stderr,
+    )
     return 0

@@ -28,30 +28,66 @@ def register(sub) -> None:
         "first nonzero eigenvalue).",
     )
     p.add_argument("mesh", metavar="MESH", help="mesh file")
-    p.add_argument("--bundle", default="all",
-                   help="'all' (default), 'trivial', or comma-separated CHI strings")
+    p.add_argument(
+        "--bundle", default="all", help="'all' (default), 'trivial', or comma-separated CHI strings"
+    )
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--times", default=None, metavar="T1,T2,...",
-                   help="comma-separated positive times")
-    g.add_argument("--auto", type=int, default=None, metavar="N",
-                   help="N log-spaced automatic times (default 10)")
+    g.add_argument(
+        "--times", default=None, metavar="T1,T2,...", help="comma-separated positive times"
+    )
+    g.add_argument(
+        "--auto",
+        type=int,
+        default=None,
+        metavar="N",
+        help="N log-spaced automatic times (default 10)",
+    )
     p.add_argument("--k", type=int, default=100, help="eigenpairs per bundle (default 100)")
-    p.add_argument("--order", type=int, choices=(1, 2, 3), default=1,
-                   help="Lagrange element order (default 1); values are taken at the vertices")
+    p.add_argument(
+        "--order",
+        type=int,
+        choices=(1, 2, 3),
+        default=1,
+        help="Lagrange element order (default 1); values are taken at the vertices",
+    )
     p.add_argument("--scaled", action="store_true", help="divide by the heat trace Z(t)")
-    p.add_argument("--generators", choices=("shortest", "bfs"), default="shortest",
-                   help="tree-cotree variant (default shortest)")
-    p.add_argument("--largest-component", action="store_true",
-                   help="keep the largest connected component instead of refusing several")
+    p.add_argument(
+        "--generators",
+        choices=("shortest", "bfs"),
+        default="shortest",
+        help="tree-cotree variant (default shortest)",
+    )
+    p.add_argument(
+        "--largest-component",
+        action="store_true",
+        help="keep the largest connected component instead of refusing several",
+    )
     p.add_argument("--out", required=True, metavar="FILE", help="output .csv or .npz")
-    p.add_argument("--ply", default=None, metavar="PLYFILE",
-                   help="also write an ASCII PLY with vertex colours (log HKS, viridis)")
-    p.add_argument("--time-index", type=int, default=None, metavar="I",
-                   help="time coloured in the PLY (default the middle one)")
-    p.add_argument("--ply-bundle", default=None, metavar="CHI",
-                   help="bundle coloured in the PLY (default the first selected)")
-    p.add_argument("--json", default=None, metavar="OUT",
-                   help="also write a JSON summary (times, bundles, convergence), '-' = stdout")
+    p.add_argument(
+        "--ply",
+        default=None,
+        metavar="PLYFILE",
+        help="also write an ASCII PLY with vertex colours (log HKS, viridis)",
+    )
+    p.add_argument(
+        "--time-index",
+        type=int,
+        default=None,
+        metavar="I",
+        help="time coloured in the PLY (default the middle one)",
+    )
+    p.add_argument(
+        "--ply-bundle",
+        default=None,
+        metavar="CHI",
+        help="bundle coloured in the PLY (default the first selected)",
+    )
+    p.add_argument(
+        "--json",
+        default=None,
+        metavar="OUT",
+        help="also write a JSON summary (times, bundles, convergence), '-' = stdout",
+    )
     p.set_defaults(func=run)
 
 
@@ -127,17 +163,27 @@ def vertex_colors(values: np.ndarray) -> np.ndarray:
     return np.round(colormaps["viridis"](u)[:, :3] * 255).astype(np.uint8)
 
 
-def write_ply(path: Path, V: np.ndarray, F: np.ndarray, colors: np.ndarray,
-              quality: np.ndarray | None = None) -> None:
+def write_ply(
+    path: Path, V: np.ndarray, F: np.ndarray, colors: np.ndarray, quality: np.ndarray | None = None
+) -> None:
     """ASCII PLY with per-vertex ``red green blue`` (uchar) and optional ``quality`` (double).
 
     libigl 2.6.3's reader aborts the process (double free) on a vertex ``quality`` property
     next to these, so the command writes colours only; the values are in the CSV/NPZ.
     """
     n, m = len(V), len(F)
-    head = ["ply", "format ascii 1.0", "comment bundledna hks", f"element vertex {n}",
-            "property double x", "property double y", "property double z",
-            "property uchar red", "property uchar green", "property uchar blue"]
+    head = [
+        "ply",
+        "format ascii 1.0",
+        "comment bundledna hks",
+        f"element vertex {n}",
+        "property double x",
+        "property double y",
+        "property double z",
+        "property uchar red",
+        "property uchar green",
+        "property uchar blue",
+    ]
     if quality is not None:
         head.append("property double quality")
     head += [f"element face {m}", "property list uchar int vertex_indices", "end_header"]
@@ -190,27 +236,41 @@ def run(args) -> int:
     if ext == ".csv":
         write_csv(out, H, chis, times)
     else:
-        write_npz(out, hks=H, times=times, chis=chi_arr,
-                  trace=np.stack([s.trace for s in sigs]),
-                  eigenvalues=np.stack([b.eigenvalues for b in spectra.bundles]),
-                  scaled=np.array(bool(args.scaled)))
+        write_npz(
+            out,
+            hks=H,
+            times=times,
+            chis=chi_arr,
+            trace=np.stack([s.trace for s in sigs]),
+            eigenvalues=np.stack([b.eigenvalues for b in spectra.bundles]),
+            scaled=np.array(bool(args.scaled)),
+        )
     converged = np.all([s.converged(1e-6) for s in sigs], axis=0)
     if args.ply is not None:
         ti = len(times) // 2 if args.time_index is None else args.time_index
         bi = chis.index(args.ply_bundle) if args.ply_bundle is not None else 0
         vals = H[bi, :, ti]
         write_ply(Path(args.ply), problem.V, problem.F, vertex_colors(vals))
-        print(f"  PLY: bundle {chis[bi] or '-'} at t={times[ti]:.6g} -> {args.ply}",
-              file=sys.stderr)
+        print(
+            f"  PLY: bundle {chis[bi] or '-'} at t={times[ti]:.6g} -> {args.ply}", file=sys.stderr
+        )
     seconds = time.perf_counter() - t0
     if args.json is not None:
-        write_json({
-            "mesh": {"path": str(args.mesh), **info.as_dict()},
-            "order": args.order, "k": args.k, "scaled": bool(args.scaled),
-            "times": times.tolist(), "chis": list(chis),
-            "converged": converged.tolist(), "out": str(out),
-            "ply": args.ply, "seconds": seconds,
-        }, args.json)
+        write_json(
+            {
+                "mesh": {"path": str(args.mesh), **info.as_dict()},
+                "order": args.order,
+                "k": args.k,
+                "scaled": bool(args.scaled),
+                "times": times.tolist(),
+                "chis": list(chis),
+                "converged": converged.tolist(),
+                "out": str(out),
+                "ply": args.ply,
+                "seconds": seconds,
+            },
+            args.json,
+        )
     print(
         f"done in {seconds:.2f} s: {len(chis)} bundle(s) x {len(times)} times "
         f"[{times.min():.4g}, {times.max():.4g}] -> {out}; truncation converged (1e-6) at "

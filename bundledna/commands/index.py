@@ -25,30 +25,59 @@ def register(sub) -> None:
     p.add_argument("dataset", metavar="DATASET", help="folder of meshes or CSV manifest")
     p.add_argument("--out", required=True, metavar="INDEX", help="index folder")
     p.add_argument("--k", type=int, default=50, help="descriptor values per bundle (default 50)")
-    p.add_argument("--order", type=int, choices=(1, 2, 3), default=1,
-                   help="Lagrange element order (default 1)")
-    p.add_argument("--descriptor", choices=("trivial", "multi"), default="trivial",
-                   help="trivial: classic Shape-DNA; multi: all 2^beta bundles, pooled "
-                   "(default trivial)")
-    p.add_argument("--normalization", choices=("area", "weyl", "none"), default="area",
-                   help="eigenvalue scaling (default area: lambda*A)")
-    p.add_argument("--max-beta", type=int, default=6,
-                   help="multi: shapes with larger beta get the trivial descriptor and a note "
-                   "(default 6, i.e. at most 64 bundles per shape)")
-    p.add_argument("--largest-component", action="store_true",
-                   help="keep the largest component of multi-component meshes")
-    p.add_argument("--jobs", type=int, default=1,
-                   help="parallel local processes (joblib); -1 = all cores (default 1)")
-    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                   help="Dask scheduler address (e.g. tcp://host:8786): run the shapes on that "
-                   "cluster instead of locally")
-    p.add_argument("--batch-size", type=int, default=8,
-                   help="completed shapes between two writes to disk (default 8)")
-    p.add_argument("--retry-failed", action="store_true",
-                   help="recompute files recorded as failures")
+    p.add_argument(
+        "--order", type=int, choices=(1, 2, 3), default=1, help="Lagrange element order (default 1)"
+    )
+    p.add_argument(
+        "--descriptor",
+        choices=("trivial", "multi"),
+        default="trivial",
+        help="trivial: classic Shape-DNA; multi: all 2^beta bundles, pooled (default trivial)",
+    )
+    p.add_argument(
+        "--normalization",
+        choices=("area", "weyl", "none"),
+        default="area",
+        help="eigenvalue scaling (default area: lambda*A)",
+    )
+    p.add_argument(
+        "--max-beta",
+        type=int,
+        default=6,
+        help="multi: shapes with larger beta get the trivial descriptor and a note "
+        "(default 6, i.e. at most 64 bundles per shape)",
+    )
+    p.add_argument(
+        "--largest-component",
+        action="store_true",
+        help="keep the largest component of multi-component meshes",
+    )
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        help="parallel local processes (joblib); -1 = all cores (default 1)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="Dask scheduler address (e.g. tcp://host:8786): run the shapes on that "
+        "cluster instead of locally",
+    )
+    p.add_argument(
+        "--batch-size",
+        type=int,
+        default=8,
+        help="completed shapes between two writes to disk (default 8)",
+    )
+    p.add_argument(
+        "--retry-failed", action="store_true", help="recompute files recorded as failures"
+    )
     p.add_argument("--strict", action="store_true", help="exit 1 when any shape failed")
-    p.add_argument("--json", metavar="OUT", default=None,
-                   help="write a JSON summary to OUT ('-' for stdout)")
+    p.add_argument(
+        "--json", metavar="OUT", default=None, help="write a JSON summary to OUT ('-' for stdout)"
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -63,9 +92,14 @@ def run(args) -> int:
     from retrieval.indexing import build_index
     from retrieval.store import IndexParams
 
-    params = IndexParams(descriptor=args.descriptor, k=args.k, order=args.order,
-                         normalization=args.normalization, max_beta=args.max_beta,
-                         largest_component=args.largest_component)
+    params = IndexParams(
+        descriptor=args.descriptor,
+        k=args.k,
+        order=args.order,
+        normalization=args.normalization,
+        max_beta=args.max_beta,
+        largest_component=args.largest_component,
+    )
     bar = None
 
     def progress(done, total, res):
@@ -80,9 +114,16 @@ def run(args) -> int:
 
     old = signal.signal(signal.SIGTERM, _sigterm)
     try:
-        summary = build_index(args.dataset, args.out, params, jobs=args.jobs,
-                              scheduler=args.scheduler, batch_size=args.batch_size,
-                              retry_failed=args.retry_failed, progress=progress)
+        summary = build_index(
+            args.dataset,
+            args.out,
+            params,
+            jobs=args.jobs,
+            scheduler=args.scheduler,
+            batch_size=args.batch_size,
+            retry_failed=args.retry_failed,
+            progress=progress,
+        )
     finally:
         signal.signal(signal.SIGTERM, old)
         if bar is not None:

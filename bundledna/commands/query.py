@@ -18,12 +18,24 @@ def register(sub) -> None:
     p.add_argument("index", metavar="INDEX", help="index folder (bundledna index --out)")
     p.add_argument("mesh", metavar="MESH", help="query mesh file")
     p.add_argument("--top", type=int, default=10, help="number of results (default 10)")
-    p.add_argument("--descriptor", choices=("trivial", "multi", "ranked"), default=None,
-                   help="stored descriptor to search (default: the index's own)")
-    p.add_argument("--metric", choices=("euclidean", "log"), default="euclidean",
-                   help="distance on the values or on their logarithms (default euclidean)")
-    p.add_argument("--json", metavar="OUT", default=None,
-                   help="write the results as JSON to OUT ('-' for stdout)")
+    p.add_argument(
+        "--descriptor",
+        choices=("trivial", "multi", "ranked"),
+        default=None,
+        help="stored descriptor to search (default: the index's own)",
+    )
+    p.add_argument(
+        "--metric",
+        choices=("euclidean", "log"),
+        default="euclidean",
+        help="distance on the values or on their logarithms (default euclidean)",
+    )
+    p.add_argument(
+        "--json",
+        metavar="OUT",
+        default=None,
+        help="write the results as JSON to OUT ('-' for stdout)",
+    )
     p.set_defaults(func=run)
 
 
@@ -35,12 +47,16 @@ def run(args) -> int:
     index = ShapeIndex.load(args.index, descriptor=args.descriptor, metric=args.metric)
     doc = index.query_document(args.mesh, args.top)
     beta = doc["descriptor"]["beta"]
-    lines = [f"query {args.mesh} (beta {beta}) in {args.index} [{index.descriptor_}]",
-             f"{'rank':>4}  {'distance':>12}  {'beta':>4}  {'label':<12}  id"]
+    lines = [
+        f"query {args.mesh} (beta {beta}) in {args.index} [{index.descriptor_}]",
+        f"{'rank':>4}  {'distance':>12}  {'beta':>4}  {'label':<12}  id",
+    ]
     for r in doc["results"]:
         mark = "" if r["same_beta"] else "  (other beta)"
-        lines.append(f"{r['rank']:>4}  {r['distance']:>12.6g}  {r['beta']:>4}  "
-                     f"{str(r['label']):<12}  {r['id']}{mark}")
+        lines.append(
+            f"{r['rank']:>4}  {r['distance']:>12.6g}  {r['beta']:>4}  "
+            f"{str(r['label']):<12}  {r['id']}{mark}"
+        )
     print("\n".join(lines), file=sys.stderr)
     if args.json:
         write_json(doc, args.json)

@@ -17,22 +17,41 @@ def register(sub) -> None:
     )
     p.add_argument("mesh", metavar="MESH", help="mesh file")
     p.add_argument("--k", type=int, default=50, help="eigenvalues per bundle (default 50)")
-    p.add_argument("--order", type=int, choices=(1, 2, 3), default=1,
-                   help="Lagrange element order (default 1)")
-    p.add_argument("--bundles", default="all",
-                   help="'all' (default), 'trivial', or comma-separated CHI strings of 0/1, "
-                   "one character per generator")
-    p.add_argument("--bc", default="neumann",
-                   help="boundary condition: neumann (default), dirichlet, or one per boundary "
-                   "loop, comma-separated, loops ordered by smallest vertex index")
-    p.add_argument("--generators", choices=("shortest", "bfs"), default="shortest",
-                   help="tree-cotree variant (default shortest)")
-    p.add_argument("--largest-component", action="store_true",
-                   help="keep the largest connected component instead of refusing several")
-    p.add_argument("--max-beta", type=int, default=None,
-                   help="largest beta for which --bundles all is accepted (default 12)")
-    p.add_argument("--json", metavar="OUT", default="-",
-                   help="output file, '-' for stdout (default)")
+    p.add_argument(
+        "--order", type=int, choices=(1, 2, 3), default=1, help="Lagrange element order (default 1)"
+    )
+    p.add_argument(
+        "--bundles",
+        default="all",
+        help="'all' (default), 'trivial', or comma-separated CHI strings of 0/1, "
+        "one character per generator",
+    )
+    p.add_argument(
+        "--bc",
+        default="neumann",
+        help="boundary condition: neumann (default), dirichlet, or one per boundary "
+        "loop, comma-separated, loops ordered by smallest vertex index",
+    )
+    p.add_argument(
+        "--generators",
+        choices=("shortest", "bfs"),
+        default="shortest",
+        help="tree-cotree variant (default shortest)",
+    )
+    p.add_argument(
+        "--largest-component",
+        action="store_true",
+        help="keep the largest connected component instead of refusing several",
+    )
+    p.add_argument(
+        "--max-beta",
+        type=int,
+        default=None,
+        help="largest beta for which --bundles all is accepted (default 12)",
+    )
+    p.add_argument(
+        "--json", metavar="OUT", default="-", help="output file, '-' for stdout (default)"
+    )
     p.set_defaults(func=run)
 
 

@@ -62,15 +62,24 @@ def memory_study(mesh: dict) -> dict:
     tasks = {
         "lapy": {"tool": "lapy", "mesh": mesh["path"], "k": K},
         "trivial": {"tool": "bundledna", "mesh": mesh["path"], "k": K, "bundles": "trivial"},
-        "all_lean": {"tool": "bundledna", "mesh": mesh["path"], "k": K, "bundles": "all",
-                     "keep_eigenvectors": False},
+        "all_lean": {
+            "tool": "bundledna",
+            "mesh": mesh["path"],
+            "k": K,
+            "bundles": "all",
+            "keep_eigenvectors": False,
+        },
     }
     out = {"mesh": mesh["name"]}
     for name, t in tasks.items():
         r = run_task(t)
         out[f"{name}_wall"], out[f"{name}_rss"] = r.get("wall"), r.get("rss_mib")
-        log.info("memory %-10s %s: %s", name, mesh["name"],
-                 r.get("error") or f"{r['wall']:.2f} s, {r['rss_mib']:.0f} MiB")
+        log.info(
+            "memory %-10s %s: %s",
+            name,
+            mesh["name"],
+            r.get("error") or f"{r['wall']:.2f} s, {r['rss_mib']:.0f} MiB",
+        )
     return out
 
 
@@ -82,8 +91,11 @@ def rel_diff(a, b) -> float:
     scale = np.maximum(np.abs(a), 1e-8 * np.abs(a).max())
     big = np.abs(a) > 1e-8 * np.abs(a).max()
     d = np.abs(a - b)
-    return float(max(np.max(d[big] / scale[big], initial=0.0),
-                     np.max(d[~big] / np.abs(a).max(), initial=0.0)))
+    return float(
+        max(
+            np.max(d[big] / scale[big], initial=0.0), np.max(d[~big] / np.abs(a).max(), initial=0.0)
+        )
+    )
 
 
 def median(rows: list[dict], key: str) -> float | None:
@@ -97,8 +109,15 @@ def make_meshes(out: Path, sizes: list[int]) -> list[dict]:
         for n in sizes:
             V, F = synthetic(kind, n)
             path = cache_mesh(out / "meshes", f"{kind}_{n // 1000}k", V, F)
-            meshes.append({"name": f"{kind} {n // 1000}k", "kind": kind, "size": n,
-                           "path": str(path), "nv": len(V)})
+            meshes.append(
+                {
+                    "name": f"{kind} {n // 1000}k",
+                    "kind": kind,
+                    "size": n,
+                    "path": str(path),
+                    "nv": len(V),
+                }
+            )
     return meshes
 
 
@@ -115,8 +134,7 @@ def real_meshes(limit_vertices: int | None) -> list[dict]:
         V, F = read_mesh(p)
         if limit_vertices and len(V) > limit_vertices:
             continue
-        out.append({"name": p.name, "kind": "real", "size": len(V), "path": str(p),
-                    "nv": len(V)})
+        out.append({"name": p.name, "kind": "real", "size": len(V), "path": str(p), "nv": len(V)})
     return out
 
 
@@ -127,12 +145,22 @@ def compare(
     rows: dict[str, list] = {"lapy": [], "trivial": [], "all": []}
     tasks = {
         "lapy": {"tool": "lapy", "mesh": mesh["path"], "k": K},
-        "trivial": {"tool": "bundledna", "mesh": mesh["path"], "k": K, "bundles": "trivial",
-                    **(extra or {})},
+        "trivial": {
+            "tool": "bundledna",
+            "mesh": mesh["path"],
+            "k": K,
+            "bundles": "trivial",
+            **(extra or {}),
+        },
     }
     if all_bundles:
-        tasks["all"] = {"tool": "bundledna", "mesh": mesh["path"], "k": K, "bundles": "all",
-                        **(extra or {})}
+        tasks["all"] = {
+            "tool": "bundledna",
+            "mesh": mesh["path"],
+            "k": K,
+            "bundles": "all",
+            **(extra or {}),
+        }
     for r in range(reps):
         names = list(tasks)
         if r % 2:
@@ -142,8 +170,13 @@ def compare(
                 continue
             res = run_task(tasks[name])
             rows[name].append(res)
-            log.info("%-18s %-8s rep %d: %s", mesh["name"], name, r,
-                     res.get("error") or f"{res['wall']:.2f} s, {res['rss_mib']:.0f} MiB")
+            log.info(
+                "%-18s %-8s rep %d: %s",
+                mesh["name"],
+                name,
+                r,
+                res.get("error") or f"{res['wall']:.2f} s, {res['rss_mib']:.0f} MiB",
+            )
     entry = {"mesh": mesh["name"], "kind": mesh["kind"], "vertices": mesh["nv"], "runs": rows}
     for name in tasks:
         entry[f"{name}_wall"] = median(rows[name], "wall")
@@ -183,13 +216,19 @@ def variants(mesh: dict, reps: int) -> list[dict]:
         for name, opts in cases:
             res = run_task({**base, **opts})
             rows[name].append(res)
-            log.info("variant %-42s rep %d: %s", name, r,
-                     res.get("error") or f"{res['wall']:.2f} s")
+            log.info(
+                "variant %-42s rep %d: %s", name, r, res.get("error") or f"{res['wall']:.2f} s"
+            )
     for name, _ in cases:
         ok = [x for x in rows[name] if "error" not in x]
-        e = {"variant": name, "wall": median(ok, "wall"), "solve": median(ok, "t_solve"),
-             "rss": median(ok, "rss_mib"), "solves": ok[0]["solves"] if ok else None,
-             "max_residual": ok[0]["max_residual"] if ok else None}
+        e = {
+            "variant": name,
+            "wall": median(ok, "wall"),
+            "solve": median(ok, "t_solve"),
+            "rss": median(ok, "rss_mib"),
+            "solves": ok[0]["solves"] if ok else None,
+            "max_residual": ok[0]["max_residual"] if ok else None,
+        }
         if ok and ref is None:
             ref = ok[0]["eigenvalues"][0]
         if ok:
@@ -215,18 +254,41 @@ def flat_torus_study(out: Path, quick: bool) -> list[dict]:
             path = out / "meshes" / f"flat_{nx}x{ny}.npz"
             path.parent.mkdir(parents=True, exist_ok=True)
             np.savez(path, V=V, F=F, L=L)
-            res = run_task({"tool": "bundledna", "mesh": str(path), "k": 20, "order": order,
-                            "bundles": "trivial"})
+            res = run_task(
+                {
+                    "tool": "bundledna",
+                    "mesh": str(path),
+                    "k": 20,
+                    "order": order,
+                    "bundles": "trivial",
+                }
+            )
             if "error" in res:
                 log.warning("flat torus P%d %d: %s", order, nx, res["error"])
                 continue
             lam = np.asarray(res["eigenvalues"][0])
             err = float(np.max(np.abs(lam[1:] - exact[1:]) / exact[1:]))
-            rows.append({"order": order, "nx": nx, "ny": ny, "n_dofs": res["n_dofs"],
-                         "wall": res["wall"], "t_solve": res["t_solve"],
-                         "t_setup": res["t_setup"], "max_rel_error": err})
-            log.info("flat torus P%d %dx%d (%d dofs): err %.2e in %.2f s", order, nx, ny,
-                     res["n_dofs"], err, res["wall"])
+            rows.append(
+                {
+                    "order": order,
+                    "nx": nx,
+                    "ny": ny,
+                    "n_dofs": res["n_dofs"],
+                    "wall": res["wall"],
+                    "t_solve": res["t_solve"],
+                    "t_setup": res["t_setup"],
+                    "max_rel_error": err,
+                }
+            )
+            log.info(
+                "flat torus P%d %dx%d (%d dofs): err %.2e in %.2f s",
+                order,
+                nx,
+                ny,
+                res["n_dofs"],
+                err,
+                res["wall"],
+            )
     return rows
 
 
@@ -242,16 +304,35 @@ def scaling_study(out: Path, quick: bool) -> list[dict]:
             nv = d // per_vertex[order]
             V, F = synthetic("torus", nv)
             path = cache_mesh(out / "meshes", f"scal_torus_{nv}", V, F)
-            res = run_task({"tool": "bundledna", "mesh": str(path), "k": K, "order": order,
-                            "bundles": "trivial"})
+            res = run_task(
+                {
+                    "tool": "bundledna",
+                    "mesh": str(path),
+                    "k": K,
+                    "order": order,
+                    "bundles": "trivial",
+                }
+            )
             if "error" in res:
                 log.warning("scaling P%d %d: %s", order, d, res["error"])
                 continue
-            rows.append({"order": order, "n_dofs": res["n_dofs"], "wall": res["wall"],
-                         "t_solve": res["t_solve"], "t_setup": res["t_setup"],
-                         "rss_mib": res["rss_mib"]})
-            log.info("scaling P%d %d dofs: %.2f s %.0f MiB", order, res["n_dofs"],
-                     res["wall"], res["rss_mib"])
+            rows.append(
+                {
+                    "order": order,
+                    "n_dofs": res["n_dofs"],
+                    "wall": res["wall"],
+                    "t_solve": res["t_solve"],
+                    "t_setup": res["t_setup"],
+                    "rss_mib": res["rss_mib"],
+                }
+            )
+            log.info(
+                "scaling P%d %d dofs: %.2f s %.0f MiB",
+                order,
+                res["n_dofs"],
+                res["wall"],
+                res["rss_mib"],
+            )
     return rows
 
 
@@ -274,12 +355,17 @@ def plots(out: Path, doc: dict) -> None:
         for order in (1, 2, 3):
             r = [x for x in ft if x["order"] == order]
             if r:
-                ax.loglog([x["wall"] for x in r], [x["max_rel_error"] for x in r], "o-",
-                          label=f"P{order}")
+                ax.loglog(
+                    [x["wall"] for x in r], [x["max_rel_error"] for x in r], "o-", label=f"P{order}"
+                )
                 for x in r:
-                    ax.annotate(f"{x['n_dofs'] // 1000}k" if x["n_dofs"] >= 1000
-                                else str(x["n_dofs"]), (x["wall"], x["max_rel_error"]),
-                                fontsize=7, textcoords="offset points", xytext=(3, 3))
+                    ax.annotate(
+                        f"{x['n_dofs'] // 1000}k" if x["n_dofs"] >= 1000 else str(x["n_dofs"]),
+                        (x["wall"], x["max_rel_error"]),
+                        fontsize=7,
+                        textcoords="offset points",
+                        xytext=(3, 3),
+                    )
         ax.set_xlabel("whole-process wall time [s]")
         ax.set_ylabel("max relative error, eigenvalues 1..19")
         ax.set_title("Flat torus 1 x 0.8, trivial bundle: accuracy per second")
@@ -315,18 +401,20 @@ def _f(x, fmt="{:.2f}") -> str:
 
 
 def markdown(doc: dict) -> str:
-    L = [f"# bundledna vs LaPy {doc['lapy_version']} — k = {K}, consistent mass, CHOLMOD",
-         "",
-         f"Whole-process wall time and peak RSS, fresh subprocess per run, "
-         f"OPENBLAS_NUM_THREADS=1, median of {doc['reps']} alternating repetitions "
-         f"(all bundles: {doc.get('reps_all', 1)}; largest size: "
-         f"{doc.get('reps_largest', 1)}; real meshes: {doc['reps_real']}, trivial only). "
-         f"Machine: {os.cpu_count()} cores. "
-         f"Run took {doc['duration_s'] / 60:.1f} min. Command: `{doc['command']}`.",
-         "",
-         "| mesh | V | β | LaPy s | ours trivial s | ratio | LaPy MiB | ours MiB | "
-         "max rel Δλ | all bundles s (n) | all / LaPy | all MiB / LaPy |",
-         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    L = [
+        f"# bundledna vs LaPy {doc['lapy_version']} — k = {K}, consistent mass, CHOLMOD",
+        "",
+        f"Whole-process wall time and peak RSS, fresh subprocess per run, "
+        f"OPENBLAS_NUM_THREADS=1, median of {doc['reps']} alternating repetitions "
+        f"(all bundles: {doc.get('reps_all', 1)}; largest size: "
+        f"{doc.get('reps_largest', 1)}; real meshes: {doc['reps_real']}, trivial only). "
+        f"Machine: {os.cpu_count()} cores. "
+        f"Run took {doc['duration_s'] / 60:.1f} min. Command: `{doc['command']}`.",
+        "",
+        "| mesh | V | β | LaPy s | ours trivial s | ratio | LaPy MiB | ours MiB | "
+        "max rel Δλ | all bundles s (n) | all / LaPy | all MiB / LaPy |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
     for e in doc["compare"]:
         L.append(
             f"| {e['mesh']} | {e['vertices']} | {e.get('beta', '—')} | {_f(e.get('lapy_wall'))} "
@@ -334,53 +422,86 @@ def markdown(doc: dict) -> str:
             f"| {_f(e.get('lapy_rss'), '{:.0f}')} | {_f(e.get('trivial_rss'), '{:.0f}')} "
             f"| {_f(e.get('eig_rel_diff'), '{:.1e}')} "
             f"| {_f(e.get('all_wall'))} ({e.get('n_bundles', '—')}) "
-            f"| {_f(e.get('ratio_all'))} | {_f(e.get('ratio_all_rss'))} |")
+            f"| {_f(e.get('ratio_all'))} | {_f(e.get('ratio_all_rss'))} |"
+        )
     if doc.get("parallel"):
         p = doc["parallel"]
-        L += ["", f"All bundles of {p['mesh']} with workers=2 threads: "
-              f"{_f(p.get('wall'))} s, {_f(p.get('rss'), '{:.0f}')} MiB "
-              f"(workers=1 in the table above: ratio to LaPy {_f(p.get('ratio'))} vs the table's)."]
+        L += [
+            "",
+            f"All bundles of {p['mesh']} with workers=2 threads: "
+            f"{_f(p.get('wall'))} s, {_f(p.get('rss'), '{:.0f}')} MiB "
+            f"(workers=1 in the table above: ratio to LaPy {_f(p.get('ratio'))} vs the table's).",
+        ]
     if doc.get("warm"):
         w = doc["warm"]
-        L += ["", f"Warm start ({w['mesh']}, bent frame, all bundles): cold "
-              f"{_f(w.get('t_cold'))} s ({w.get('solves_cold')} solves), warm "
-              f"{_f(w.get('t_warm'))} s ({w.get('solves_warm')} solves), max Δλ/λmax "
-              f"{_f(w.get('warm_diff'), '{:.1e}')}."]
+        L += [
+            "",
+            f"Warm start ({w['mesh']}, bent frame, all bundles): cold "
+            f"{_f(w.get('t_cold'))} s ({w.get('solves_cold')} solves), warm "
+            f"{_f(w.get('t_warm'))} s ({w.get('solves_warm')} solves), max Δλ/λmax "
+            f"{_f(w.get('warm_diff'), '{:.1e}')}.",
+        ]
     if doc.get("memory"):
         m = doc["memory"]
-        L += ["", f"Peak memory, {m['mesh']} (worker VmHWM): LaPy trivial "
-              f"{_f(m.get('lapy_rss'), '{:.0f}')} MiB, bundledna trivial "
-              f"{_f(m.get('trivial_rss'), '{:.0f}')} MiB, all bundles with "
-              f"keep_eigenvectors=False {_f(m.get('all_lean_rss'), '{:.0f}')} MiB "
-              f"({_f(m.get('all_lean_wall'))} s)."]
+        L += [
+            "",
+            f"Peak memory, {m['mesh']} (worker VmHWM): LaPy trivial "
+            f"{_f(m.get('lapy_rss'), '{:.0f}')} MiB, bundledna trivial "
+            f"{_f(m.get('trivial_rss'), '{:.0f}')} MiB, all bundles with "
+            f"keep_eigenvectors=False {_f(m.get('all_lean_rss'), '{:.0f}')} MiB "
+            f"({_f(m.get('all_lean_wall'))} s).",
+        ]
     if doc.get("variants"):
-        L += ["", f"## Solver variants ({doc['variants_mesh']}, bundle 1000, whole process)", "",
-              "| variant | wall s | solve s | solves | MiB | max residual | Δλ vs ARPACK |",
-              "|---|---:|---:|---:|---:|---:|---:|"]
+        L += [
+            "",
+            f"## Solver variants ({doc['variants_mesh']}, bundle 1000, whole process)",
+            "",
+            "| variant | wall s | solve s | solves | MiB | max residual | Δλ vs ARPACK |",
+            "|---|---:|---:|---:|---:|---:|---:|",
+        ]
         for v in doc["variants"]:
-            L.append(f"| {v['variant']} | {_f(v['wall'])} | {_f(v['solve'])} | {v['solves']} "
-                     f"| {_f(v['rss'], '{:.0f}')} | {_f(v['max_residual'], '{:.1e}')} "
-                     f"| {_f(v.get('eig_rel_diff_vs_arpack'), '{:.1e}')} |")
+            L.append(
+                f"| {v['variant']} | {_f(v['wall'])} | {_f(v['solve'])} | {v['solves']} "
+                f"| {_f(v['rss'], '{:.0f}')} | {_f(v['max_residual'], '{:.1e}')} "
+                f"| {_f(v.get('eig_rel_diff_vs_arpack'), '{:.1e}')} |"
+            )
     if doc.get("assembly"):
-        L += ["", "## Assembly at 200k vertices (genus 2)", "",
-              "| order | DOFs | nnz | edge_topology s | discretize s | process MiB |",
-              "|---|---:|---:|---:|---:|---:|"]
+        L += [
+            "",
+            "## Assembly at 200k vertices (genus 2)",
+            "",
+            "| order | DOFs | nnz | edge_topology s | discretize s | process MiB |",
+            "|---|---:|---:|---:|---:|---:|",
+        ]
         for a in doc["assembly"]:
-            L.append(f"| P{a['order']} | {a.get('n_dofs')} | {a.get('nnz')} "
-                     f"| {_f(a.get('t_topology'))} | {_f(a.get('t_discretize'))} "
-                     f"| {_f(a.get('rss_mib'), '{:.0f}')} |")
+            L.append(
+                f"| P{a['order']} | {a.get('n_dofs')} | {a.get('nnz')} "
+                f"| {_f(a.get('t_topology'))} | {_f(a.get('t_discretize'))} "
+                f"| {_f(a.get('rss_mib'), '{:.0f}')} |"
+            )
     if doc.get("scaling"):
-        L += ["", "## Growth with size (torus, trivial, k = 50): fitted exponents", "",
-              "| order | DOFs range | time exponent | memory exponent |", "|---|---|---:|---:|"]
+        L += [
+            "",
+            "## Growth with size (torus, trivial, k = 50): fitted exponents",
+            "",
+            "| order | DOFs range | time exponent | memory exponent |",
+            "|---|---|---:|---:|",
+        ]
         for order, ex in doc["scaling_exponents"].items():
             L.append(f"| P{order} | {ex['range']} | {_f(ex['time'])} | {_f(ex['memory'])} |")
     if doc.get("flat_torus"):
-        L += ["", "## Flat torus 1 x 0.8, first 20 eigenvalues vs analytic", "",
-              "| order | grid | DOFs | wall s | solve s | max rel error |",
-              "|---|---|---:|---:|---:|---:|"]
+        L += [
+            "",
+            "## Flat torus 1 x 0.8, first 20 eigenvalues vs analytic",
+            "",
+            "| order | grid | DOFs | wall s | solve s | max rel error |",
+            "|---|---|---:|---:|---:|---:|",
+        ]
         for r in doc["flat_torus"]:
-            L.append(f"| P{r['order']} | {r['nx']}x{r['ny']} | {r['n_dofs']} | {_f(r['wall'])} "
-                     f"| {_f(r['t_solve'])} | {r['max_rel_error']:.2e} |")
+            L.append(
+                f"| P{r['order']} | {r['nx']}x{r['ny']} | {r['n_dofs']} | {_f(r['wall'])} "
+                f"| {_f(r['t_solve'])} | {r['max_rel_error']:.2e} |"
+            )
     return "\n".join(L) + "\n"
 
 
@@ -390,10 +511,18 @@ def main(argv=None) -> int:
     ap.add_argument("--reps", type=int, default=None, help="repetitions (default 3; quick 1)")
     ap.add_argument("--out", default=str(REPO / "bench"), help="output folder")
     ap.add_argument("--no-real", action="store_true", help="skip the shared real meshes")
-    ap.add_argument("--reps-largest", type=int, default=1,
-                    help="repetitions at the largest size (default 1, time budget)")
-    ap.add_argument("--reps-all", type=int, default=1,
-                    help="repetitions of the all-bundles runs (default 1: they are long)")
+    ap.add_argument(
+        "--reps-largest",
+        type=int,
+        default=1,
+        help="repetitions at the largest size (default 1, time budget)",
+    )
+    ap.add_argument(
+        "--reps-all",
+        type=int,
+        default=1,
+        help="repetitions of the all-bundles runs (default 1: they are long)",
+    )
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", stream=sys.stderr)
     t_start = time.perf_counter()
@@ -405,52 +534,77 @@ def main(argv=None) -> int:
     big = sizes[0]
     from importlib.metadata import version
 
-    doc: dict = {"lapy_version": version("lapy"), "reps": reps, "reps_real": 1,
-                 "command": "python -m experiments.bench" + (" --quick" if args.quick else ""),
-                 "k": K, "compare": [], "reps_all": args.reps_all,
-                 "reps_largest": args.reps_largest}
+    doc: dict = {
+        "lapy_version": version("lapy"),
+        "reps": reps,
+        "reps_real": 1,
+        "command": "python -m experiments.bench" + (" --quick" if args.quick else ""),
+        "k": K,
+        "compare": [],
+        "reps_all": args.reps_all,
+        "reps_largest": args.reps_largest,
+    }
     meshes = make_meshes(out, sizes)
+
     def save():
         doc["duration_s"] = time.perf_counter() - t_start
         (out / "results.json").write_text(json.dumps(doc, indent=1))
         (out / "results.md").write_text(markdown(doc))
 
     for m in sorted(meshes, key=lambda m: (sizes.index(m["size"]), SYNTHETIC.index(m["kind"]))):
-        all_b = m["size"] in sizes[:2] and (m["kind"] == "genus2" or (
-            m["kind"] == "torus" and m["size"] == big))
+        all_b = m["size"] in sizes[:2] and (
+            m["kind"] == "genus2" or (m["kind"] == "torus" and m["size"] == big)
+        )
         r = reps if m["size"] != max(sizes) else min(reps, args.reps_largest)
         doc["compare"].append(compare(m, r, all_b, reps_all=args.reps_all))
         save()
     g = next(m for m in meshes if m["kind"] == "genus2" and m["size"] == big)
     # parallel bundles (threads) on the target mesh
-    gp = next(m for m in meshes if m["kind"] == "genus2" and m["size"] == sizes[-1 if args.quick
-                                                                               else 2])
-    pr = [run_task({"tool": "bundledna", "mesh": gp["path"], "k": K, "bundles": "all",
-                    "workers": 2}) for _ in range(args.reps_all)]
+    gp = next(
+        m for m in meshes if m["kind"] == "genus2" and m["size"] == sizes[-1 if args.quick else 2]
+    )
+    pr = [
+        run_task({"tool": "bundledna", "mesh": gp["path"], "k": K, "bundles": "all", "workers": 2})
+        for _ in range(args.reps_all)
+    ]
     ge = next(e for e in doc["compare"] if e["mesh"] == gp["name"])
     doc["parallel"] = {"mesh": gp["name"], "wall": median(pr, "wall"), "rss": median(pr, "rss_mib")}
     if doc["parallel"]["wall"] and ge.get("lapy_wall"):
         doc["parallel"]["ratio"] = doc["parallel"]["wall"] / ge["lapy_wall"]
     save()
-    gw = next(m for m in meshes if m["kind"] == "genus2" and m["size"] == sizes[-1 if args.quick
-                                                                               else 2])
-    w = run_task({"tool": "bundledna", "mesh": gw["path"], "k": K, "bundles": "0000,1000",
-                  "warm": True})
-    doc["warm"] = {"mesh": gw["name"], **{k: w.get(k) for k in
-                   ("t_cold", "t_warm", "warm_diff", "solves_cold", "solves_warm", "error")}}
+    gw = next(
+        m for m in meshes if m["kind"] == "genus2" and m["size"] == sizes[-1 if args.quick else 2]
+    )
+    w = run_task(
+        {"tool": "bundledna", "mesh": gw["path"], "k": K, "bundles": "0000,1000", "warm": True}
+    )
+    doc["warm"] = {
+        "mesh": gw["name"],
+        **{
+            k: w.get(k)
+            for k in ("t_cold", "t_warm", "warm_diff", "solves_cold", "solves_warm", "error")
+        },
+    }
     doc["variants_mesh"] = g["name"]
     doc["variants"] = variants(g, 1)
     save()
-    doc["memory"] = memory_study(next(m for m in meshes if m["kind"] == "genus2"
-                                      and m["size"] == max(sizes)))
+    doc["memory"] = memory_study(
+        next(m for m in meshes if m["kind"] == "genus2" and m["size"] == max(sizes))
+    )
     save()
     g200 = next(m for m in meshes if m["kind"] == "genus2" and m["size"] == max(sizes))
     doc["assembly"] = []
     for order in (1, 2, 3):
         a = run_task({"tool": "assembly", "mesh": g200["path"], "order": order})
-        doc["assembly"].append({"order": order, **{k: a.get(k) for k in
-                                ("n_dofs", "nnz", "t_topology", "t_discretize", "rss_mib",
-                                 "error")}})
+        doc["assembly"].append(
+            {
+                "order": order,
+                **{
+                    k: a.get(k)
+                    for k in ("n_dofs", "nnz", "t_topology", "t_discretize", "rss_mib", "error")
+                },
+            }
+        )
     save()
     doc["flat_torus"] = flat_torus_study(out, args.quick)
     save()

@@ -29,8 +29,10 @@ REPO = Path(__file__).resolve().parents[2]
 PARAMS = IndexParams(descriptor="multi", k=6, max_beta=2)
 CLI_PARAMS = ["--k", "6", "--descriptor", "multi", "--max-beta", "2", "--no-progress"]
 
-TET = (np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float),
-       np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]))
+TET = (
+    np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float),
+    np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]),
+)
 
 
 def _off(V, F) -> str:
@@ -75,16 +77,16 @@ BAD = {
     "missing.off": (None, ["no such file"]),
     "empty.off": ("", ["empty"]),
     "truncated.off": (_tet_off()[:40], ["truncated"]),
-    "garbage.obj": (bytes(np.random.default_rng(6).integers(0, 256, 3000, dtype=np.uint8)),
-                    ["binary"]),
+    "garbage.obj": (
+        bytes(np.random.default_rng(6).integers(0, 256, 3000, dtype=np.uint8)),
+        ["binary"],
+    ),
     "unsupported.xyz": ("0 0 0\n1 0 0\n0 1 0\n", ["unsupported format"]),
     "not_a_mesh.obj": ("hello\nworld\n", ["not an OBJ"]),
     "huge_header.off": ("OFF\n10 999999999 0\n0 0 0\n", ["999999999"]),
     "nan.off": (_tet_off(V=np.vstack([TET[0][:3], [[np.nan, 0, 1]]])), ["NaN"]),
-    "face_out_of_range.off": (_tet_off(F=np.vstack([TET[1][:3], [[1, 2, 7]]])),
-                              ["out of range"]),
-    "repeated_vertex.off": (_tet_off(F=np.vstack([TET[1][:3], [[1, 1, 2]]])),
-                            ["repeats a vertex"]),
+    "face_out_of_range.off": (_tet_off(F=np.vstack([TET[1][:3], [[1, 2, 7]]])), ["out of range"]),
+    "repeated_vertex.off": (_tet_off(F=np.vstack([TET[1][:3], [[1, 1, 2]]])), ["repeats a vertex"]),
     "duplicate_face.off": (_tet_off(F=np.vstack([TET[1], TET[1][:1]])), ["duplicate"]),
     "zero_area.off": (_zero_area(), ["zero area"]),
     "nonmanifold_edge.off": (_bowtie_edge(), ["non-manifold edge"]),
@@ -134,8 +136,17 @@ def bad_dataset(tmp_path_factory):
 def test_one_failure_per_kind_among_good_meshes(bad_dataset, capsys):
     root, good = bad_dataset
     out = root / "index"
-    rc = main(["index", str(root / "dataset.csv"), "--out", str(out), *CLI_PARAMS,
-               "--json", str(root / "summary.json")])
+    rc = main(
+        [
+            "index",
+            str(root / "dataset.csv"),
+            "--out",
+            str(out),
+            *CLI_PARAMS,
+            "--json",
+            str(root / "summary.json"),
+        ]
+    )
     err = capsys.readouterr().err
     assert rc == 0, err  # documented: exit 0 when at least one shape is indexed
     assert "Traceback" not in err
@@ -155,7 +166,10 @@ def test_one_failure_per_kind_among_good_meshes(bad_dataset, capsys):
     assert f"{len(good) + 1} shapes indexed, {n_bad} failed" in err.strip().splitlines()[-1]
     summary = json.loads((root / "summary.json").read_text())
     assert (summary["indexed"], summary["failed"], summary["total"]) == (
-        len(good) + 1, n_bad, len(good) + 1 + n_bad)
+        len(good) + 1,
+        n_bad,
+        len(good) + 1 + n_bad,
+    )
     # beta cap: the genus-2 surface (beta 4 > --max-beta 2) is indexed with the trivial
     # descriptor and a note; the tori (beta 2) got all 4 bundles
     row = shapes.set_index("id").loc[f"meshes/{CAPPED}"]
@@ -229,11 +243,12 @@ def test_killed_worker_is_a_failure_and_the_rest_is_indexed(tmp_path, caplog):
     igl.write_triangle_mesh(str(ds / POISON), V, F)  # a good mesh: only its worker dies
     build_index(ds, tmp_path / "ref", PARAMS, compute=compute_shape)
     t0 = time.perf_counter()
-    summary = build_index(ds, tmp_path / "par", PARAMS, jobs=2, batch_size=2,
-                          compute=killing_compute)
+    summary = build_index(
+        ds, tmp_path / "par", PARAMS, jobs=2, batch_size=2, compute=killing_compute
+    )
     seconds = time.perf_counter() - t0
     assert (summary.indexed, summary.failed, summary.computed) == (len(good), 1, len(good) + 1)
-    (fid, error), = summary.failures
+    ((fid, error),) = summary.failures
     assert fid == POISON
     assert error.startswith("WorkerDied: worker died while computing this shape")
     assert "SIGKILL" in error
@@ -254,9 +269,25 @@ def test_killed_worker_is_a_failure_and_the_rest_is_indexed(tmp_path, caplog):
 def _cli_index(ds: Path, out: Path, *extra: str) -> subprocess.Popen:
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONPATH": str(REPO)}
     return subprocess.Popen(
-        [sys.executable, "-m", "bundledna.cli", "index", str(ds), "--out", str(out),
-         *CLI_PARAMS, "--batch-size", "2", *extra],
-        cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        [
+            sys.executable,
+            "-m",
+            "bundledna.cli",
+            "index",
+            str(ds),
+            "--out",
+            str(out),
+            *CLI_PARAMS,
+            "--batch-size",
+            "2",
+            *extra,
+        ],
+        cwd=REPO,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def _wait_for_rows(proc: subprocess.Popen, out: Path, rows: int, timeout: float = 40.0) -> int:
@@ -379,8 +410,10 @@ def test_two_indexers_second_is_refused_first_completes(slow_dataset, tmp_path, 
     assert rc == 1
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
-    assert lines[0] == (f"error: index {out} is being written by another indexer "
-                        f"(pid {first.pid}); wait for it to finish")
+    assert lines[0] == (
+        f"error: index {out} is being written by another indexer "
+        f"(pid {first.pid}); wait for it to finish"
+    )
     assert first.poll() is None, "the first indexer ended before the second one tried"
     _, err1 = first.communicate(timeout=60)
     assert first.returncode == 0, err1

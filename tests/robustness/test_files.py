@@ -41,8 +41,17 @@ def test_empty(tmp_path, capsys):
     assert "empty" in cli_error(["spectrum", tmp_path / "e.obj"], capsys)
 
 
-@pytest.mark.parametrize("seed", ["sphere.off", "sphere.obj", "sphere-ascii.ply",
-                                  "sphere-bin.ply", "tet-bin.stl", "tet-ascii.stl"])
+@pytest.mark.parametrize(
+    "seed",
+    [
+        "sphere.off",
+        "sphere.obj",
+        "sphere-ascii.ply",
+        "sphere-bin.ply",
+        "tet-bin.stl",
+        "tet-ascii.stl",
+    ],
+)
 def test_truncated(tmp_path, seed, capsys):
     data = (SEEDS / seed).read_bytes()
     p = tmp_path / f"t{Path(seed).suffix}"
@@ -59,8 +68,15 @@ def test_truncated(tmp_path, seed, capsys):
         assert "truncated" in cli_error(["spectrum", p], capsys)
 
 
-@pytest.mark.parametrize("ext, match", [(".obj", "binary data"), (".off", "binary data"),
-                                        (".ply", "not a PLY file"), (".stl", "corrupt binary STL")])
+@pytest.mark.parametrize(
+    "ext, match",
+    [
+        (".obj", "binary data"),
+        (".off", "binary data"),
+        (".ply", "not a PLY file"),
+        (".stl", "corrupt binary STL"),
+    ],
+)
 def test_binary_garbage(tmp_path, ext, match, capsys):
     p = tmp_path / f"garbage{ext}"
     p.write_bytes(np.random.default_rng(1).bytes(3000))
@@ -101,8 +117,8 @@ HUGE = {
     "huge.off": b"OFF\n10 999999999 0\n0 0 0\n",
     "huge-v.off": b"OFF\n999999999 1 0\n0 0 0\n",
     "huge.ply": b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
-                b"property float y\nproperty float z\nelement face 999999999\n"
-                b"property list uchar int vertex_indices\nend_header\n" + bytes(36),
+    b"property float y\nproperty float z\nelement face 999999999\n"
+    b"property list uchar int vertex_indices\nend_header\n" + bytes(36),
     "huge.stl": b"x" * 80 + np.array([999999999], "<u4").tobytes() + bytes(50),
 }
 
@@ -124,8 +140,9 @@ def test_huge_count_in_header_does_not_allocate(tmp_path, name):
         sys.exit(main(["spectrum", {str(p)!r}]))
     """)
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
-                       cwd=ROOT, env=env)
+    r = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60, cwd=ROOT, env=env
+    )
     assert r.returncode == 1, r.stderr
     assert r.stdout.startswith("API ") and "truncated" in r.stdout
     last = r.stderr.strip().splitlines()[-1]
@@ -149,8 +166,13 @@ def test_non_utf8_file_names(tmp_path, capsys):
     # success path in a real process: sys.stderr escapes what it cannot encode (a captured
     # strict UTF-8 stream would not), and the JSON output is ASCII
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
-    r = subprocess.run([sys.executable, "-m", "bundledna.cli", "spectrum", raw, "--k", "3"],
-                       capture_output=True, timeout=120, cwd=ROOT, env=env)
+    r = subprocess.run(
+        [sys.executable, "-m", "bundledna.cli", "spectrum", raw, "--k", "3"],
+        capture_output=True,
+        timeout=120,
+        cwd=ROOT,
+        env=env,
+    )
     assert r.returncode == 0, r.stderr
     assert b"\\udcff" in r.stdout  # the path, JSON-escaped
 

@@ -131,8 +131,9 @@ def test_several_components(tmp_path, capsys):
     Vs, Fs = sphere(1)
     V = np.vstack([TET_V, TET_V + 10, Vs + 20])
     F = np.vstack([TET_F, TET_F + 4, Fs + 8])
-    refused_both(tmp_path, capsys, V, F, "mesh has 3 connected components; pass "
-                 "--largest-component")
+    refused_both(
+        tmp_path, capsys, V, F, "mesh has 3 connected components; pass --largest-component"
+    )
     V2, F2, _ = validate_mesh(V, F, largest_component=True)
     assert len(F2) == len(Fs)
     cli_ok(["spectrum", str(tmp_path / "m.off"), "--k", "3", "--largest-component"], capsys)
@@ -158,8 +159,10 @@ def test_single_triangle(tmp_path, capsys):
     assert abs(s.bundles[0].eigenvalues[0]) < 1e-12 and s.bundles[0].eigenvalues[1] > 0
     from descriptors.eigen import EigenSolverError
 
-    with pytest.raises(EigenSolverError, match="k = 5 eigenpairs requested but the problem "
-                       "has only 3 degrees of freedom"):
+    with pytest.raises(
+        EigenSolverError,
+        match="k = 5 eigenpairs requested but the problem has only 3 degrees of freedom",
+    ):
         solve_bundles(p, k=5)
     path = write_off(tmp_path / "tri.off", V, F)
     assert "only 3 degrees of freedom" in cli_error(["spectrum", str(path), "--k", "5"], capsys)
@@ -184,8 +187,11 @@ def test_very_large_beta_wallplate(capsys):
     V, F = read_mesh(path)
     p = prepare(V, F)
     assert p.beta == 48 > MAX_ALL_BETA
-    with pytest.raises(BundleSelectionError, match=r"beta = 48, i\.e\. 2\^48 bundles; 'all' is "
-                       r"limited to beta <= 12: choose bundles explicitly"):
+    with pytest.raises(
+        BundleSelectionError,
+        match=r"beta = 48, i\.e\. 2\^48 bundles; 'all' is "
+        r"limited to beta <= 12: choose bundles explicitly",
+    ):
         solve_bundles(p, k=3, bundles="all")
     line = cli_error(["spectrum", str(path)], capsys)
     assert "2^48 bundles" in line and "choose bundles explicitly" in line

@@ -30,6 +30,7 @@ def problem():
 def arpack_only(monkeypatch):
     """Make the block method (when present) fail, so that ARPACK and its retry run."""
     if hasattr(eigen, "block_krylov_schur"):
+
         def no_block(*a, **kw):
             raise EigenSolverError("block method disabled by the test")
 
@@ -54,8 +55,9 @@ def test_nonconvergence_once_is_retried(problem, monkeypatch, arpack_only):
     assert b.solver.attempts >= 2 and b.residuals.max() < 1e-8
 
 
-def test_nonconvergence_always_is_a_clear_error(problem, monkeypatch, arpack_only, tmp_path,
-                                                 capsys):
+def test_nonconvergence_always_is_a_clear_error(
+    problem, monkeypatch, arpack_only, tmp_path, capsys
+):
     calls: list = []
     monkeypatch.setattr(spla, "eigsh", failing_eigsh(10**6, calls))
     with pytest.raises(EigenSolverError, match="eigensolver did not converge for k=6"):
@@ -67,8 +69,10 @@ def test_nonconvergence_always_is_a_clear_error(problem, monkeypatch, arpack_onl
 
 
 def test_k_larger_than_dofs(problem, tmp_path, capsys):
-    with pytest.raises(EigenSolverError, match="k = 700 eigenpairs requested but the problem "
-                       "has only 642 degrees of freedom"):
+    with pytest.raises(
+        EigenSolverError,
+        match="k = 700 eigenpairs requested but the problem has only 642 degrees of freedom",
+    ):
         solve_bundle(problem, "", 700)
     p = write_off(tmp_path / "s.off", problem.V, problem.F)
     assert "only 642 degrees of freedom" in cli_error(["spectrum", str(p), "--k", "700"], capsys)
@@ -103,16 +107,21 @@ def test_memory_estimate_and_refusal(problem):
     n = C.shape[0]
     assert est == int(44.4 * n * np.log2(n) + 19.8 * C.nnz)
     assert check_memory(C, available=10 * 2**30, k=6) >= est
-    with pytest.raises(ResourceError, match=r"not enough memory: factorizing A - sigma B \(642 "
-                       r"unknowns, .* KiB \(x1.5 margin\), 1000 B available; use a lower "
-                       r"--order or a coarser mesh"):
+    with pytest.raises(
+        ResourceError,
+        match=r"not enough memory: factorizing A - sigma B \(642 "
+        r"unknowns, .* KiB \(x1.5 margin\), 1000 B available; use a lower "
+        r"--order or a coarser mesh",
+    ):
         check_memory(C, available=1000, k=6)
     assert isinstance(ResourceError("x"), ValueError)  # the CLI maps it to exit 1
     assert resources.available_memory() is None or resources.available_memory() > 0
 
 
-@pytest.mark.skipif("check_memory" not in inspect.getsource(spectra),
-                    reason="pending: the lead wires resources.check_memory into spectra")
+@pytest.mark.skipif(
+    "check_memory" not in inspect.getsource(spectra),
+    reason="pending: the lead wires resources.check_memory into spectra",
+)
 def test_memory_refusal_through_cli(problem, monkeypatch, tmp_path, capsys):
     p = write_off(tmp_path / "s.off", problem.V, problem.F)
     monkeypatch.setattr(resources, "available_memory", lambda: 100_000)

@@ -94,9 +94,20 @@ def _rewrite(path: Path, transform) -> None:
 def test_package_source_uses_no_pickle():
     sources = {p: p.read_text() for p in PACKAGE.glob("*.py")}
     assert len(sources) >= 5
-    banned = [r"\bimport pickle\b", r"\bfrom pickle\b", r"\bcloudpickle\b", r"\bdill\b",
-              r"allow_pickle\s*=\s*True", r"read_pickle", r"to_pickle", r"\bpd\.read_parquet\b",
-              r"\bnp\.load\(", r"joblib\.load\b", r"\bshelve\b", r"\bmarshal\b"]
+    banned = [
+        r"\bimport pickle\b",
+        r"\bfrom pickle\b",
+        r"\bcloudpickle\b",
+        r"\bdill\b",
+        r"allow_pickle\s*=\s*True",
+        r"read_pickle",
+        r"to_pickle",
+        r"\bpd\.read_parquet\b",
+        r"\bnp\.load\(",
+        r"joblib\.load\b",
+        r"\bshelve\b",
+        r"\bmarshal\b",
+    ]
     for path, text in sources.items():
         for pattern in banned:
             assert not re.search(pattern, text), f"{path.name}: {pattern}"
@@ -127,9 +138,14 @@ def test_pickled_object_in_a_column_is_not_executed(index, tmp_path, capsys, mon
     def smuggle(table: pa.Table) -> pa.Table:
         # the old pyarrow pickle extension type (CVE-2023-47248), on the descriptor column,
         # and the payload in the schema metadata as well
-        field = pa.field("descriptor", pa.binary(), metadata={
-            b"ARROW:extension:name": b"arrow.py_extension_type",
-            b"ARROW:extension:metadata": payload})
+        field = pa.field(
+            "descriptor",
+            pa.binary(),
+            metadata={
+                b"ARROW:extension:name": b"arrow.py_extension_type",
+                b"ARROW:extension:metadata": payload,
+            },
+        )
         i = table.schema.get_field_index("descriptor")
         table = table.set_column(i, field, pa.array([payload] * len(table), pa.binary()))
         return table.replace_schema_metadata({**table.schema.metadata, b"bomb": payload})
@@ -138,9 +154,15 @@ def test_pickled_object_in_a_column_is_not_executed(index, tmp_path, capsys, mon
     # and pickle itself is off limits while loading: any call would fail loudly
     for name in ("loads", "load"):
         monkeypatch.setattr(pickle, name, lambda *a, **k: pytest.fail("pickle used"))
-    _check_all(ds, index, "shapes", path,
-               r"column descriptor has type extension type 'arrow\.py_extension_type', "
-               r"expected list<item: double>", capsys)
+    _check_all(
+        ds,
+        index,
+        "shapes",
+        path,
+        r"column descriptor has type extension type 'arrow\.py_extension_type', "
+        r"expected list<item: double>",
+        capsys,
+    )
     assert not marker.exists()
 
 
@@ -150,10 +172,18 @@ def test_a_column_of_pickled_bytes_is_a_wrong_type(index, tmp_path, capsys):
     payload = pickle.dumps(_Bomb(marker))
     path = index / "shapes.parquet"
     i = pq.read_schema(path).get_field_index("descriptor_trivial")
-    _rewrite(path, lambda t: t.set_column(i, "descriptor_trivial",
-                                          pa.array([payload] * len(t), pa.binary())))
-    _check_all(ds, index, "shapes", path,
-               r"column descriptor_trivial has type binary, expected list<item: double>", capsys)
+    _rewrite(
+        path,
+        lambda t: t.set_column(i, "descriptor_trivial", pa.array([payload] * len(t), pa.binary())),
+    )
+    _check_all(
+        ds,
+        index,
+        "shapes",
+        path,
+        r"column descriptor_trivial has type binary, expected list<item: double>",
+        capsys,
+    )
     assert not marker.exists()
 
 
@@ -230,7 +260,7 @@ def test_garbage_bytes_inside_the_data(index, table, capsys):
     meta = pq.ParquetFile(path).metadata
     col = meta.row_group(0).column(meta.num_columns - 1)
     start = col.data_page_offset
-    data[start + 20: start + 60] = np.random.default_rng(2).bytes(40)
+    data[start + 20 : start + 60] = np.random.default_rng(2).bytes(40)
     path.write_bytes(bytes(data))
     _check_all(ds, index, table, path, r"damaged table", capsys)
 
@@ -260,28 +290,50 @@ def _edit_manifest(index: Path, edit) -> Path:
     return path
 
 
-@pytest.mark.parametrize("edit, problem", [
-    (lambda d: d["params"].update(k="ten"), r"invalid parameters \(parameter k must be of type "
-                                            r"int, got 'ten'\)"),
-    (lambda d: d["params"].update(k=6.5), r"parameter k must be of type int, got 6\.5"),
-    (lambda d: d["params"].update(k=-3), r"invalid parameters \(k must be positive, got -3\)"),
-    (lambda d: d["params"].update(descriptor="bogus"), r"unknown descriptor 'bogus'"),
-    (lambda d: d["params"].update(normalization="bogus"), r"unknown normalization 'bogus'"),
-    (lambda d: d["params"].update(largest_component="yes"), r"largest_component must be of "
-                                                            r"type bool"),
-    (lambda d: d.pop("params"), r"damaged manifest, 'params' must be an object"),
-    (lambda d: d.update(params=[1, 2]), r"damaged manifest, 'params' must be an object"),
-    (lambda d: d.update(schema=99), r"index schema 99, this version reads 1"),
-], ids=["k-str", "k-float", "k-negative", "descriptor", "normalization", "bool", "no-params",
-        "params-list", "schema"])
+@pytest.mark.parametrize(
+    "edit, problem",
+    [
+        (
+            lambda d: d["params"].update(k="ten"),
+            r"invalid parameters \(parameter k must be of type "
+            r"int, got 'ten'\)",
+        ),
+        (lambda d: d["params"].update(k=6.5), r"parameter k must be of type int, got 6\.5"),
+        (lambda d: d["params"].update(k=-3), r"invalid parameters \(k must be positive, got -3\)"),
+        (lambda d: d["params"].update(descriptor="bogus"), r"unknown descriptor 'bogus'"),
+        (lambda d: d["params"].update(normalization="bogus"), r"unknown normalization 'bogus'"),
+        (
+            lambda d: d["params"].update(largest_component="yes"),
+            r"largest_component must be of "
+            r"type bool",
+        ),
+        (lambda d: d.pop("params"), r"damaged manifest, 'params' must be an object"),
+        (lambda d: d.update(params=[1, 2]), r"damaged manifest, 'params' must be an object"),
+        (lambda d: d.update(schema=99), r"index schema 99, this version reads 1"),
+    ],
+    ids=[
+        "k-str",
+        "k-float",
+        "k-negative",
+        "descriptor",
+        "normalization",
+        "bool",
+        "no-params",
+        "params-list",
+        "schema",
+    ],
+)
 def test_manifest_with_wrong_parameters(index, edit, problem, capsys):
     ds, index = index
     path = _edit_manifest(index, edit)
     _check_all(ds, index, "manifest", path, problem, capsys)
 
 
-@pytest.mark.parametrize("text", ['{"schema": 1, "params": {', "[1, 2, 3]", "\xff\xfe garbage", ""],
-                         ids=["cut", "list", "binary", "empty"])
+@pytest.mark.parametrize(
+    "text",
+    ['{"schema": 1, "params": {', "[1, 2, 3]", "\xff\xfe garbage", ""],
+    ids=["cut", "list", "binary", "empty"],
+)
 def test_broken_manifest_json(index, text, capsys):
     ds, index = index
     path = index / "manifest.json"
@@ -306,5 +358,9 @@ def test_untampered_copy_still_works(index, capsys):
     for args in _commands(ds, index, "shapes"):
         assert main(args) == 0, capsys.readouterr().err
     capsys.readouterr()
-    assert IndexStore(index).read()[0]["id"].tolist() == ["sphere/s0.off", "sphere/s1.off",
-                                                          "torus/t0.obj", "torus/t1.obj"]
+    assert IndexStore(index).read()[0]["id"].tolist() == [
+        "sphere/s0.off",
+        "sphere/s1.off",
+        "torus/t0.obj",
+        "torus/t1.obj",
+    ]
