@@ -8,6 +8,7 @@ and writes
 
 from __future__ import annotations
 
+import logging
 import sys
 import time
 from pathlib import Path
@@ -51,6 +52,10 @@ def run(args) -> int:
     from experiments.figures import fig7_spectra, fig9_boundary, validation_table
     from experiments.report import build_report, write_json
 
+    if not args.verbose:
+        # generated remeshings carry a few thin triangles on purpose; one warning per mesh
+        # would bury the demo's own progress lines
+        logging.getLogger("descriptors.mesh").setLevel(logging.ERROR)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
