@@ -3,7 +3,7 @@
 Run ``python -m experiments.bench [--quick] [--reps N] [--out DIR]``. Every timed run is a
 fresh ``python -m experiments.bench.worker`` subprocess with ``OPENBLAS_NUM_THREADS=1``
 (also OMP/MKL); wall time is measured around the whole process and peak memory is that
-process's ``ru_maxrss`` from ``os.wait4``, identically for both tools. LaPy and bundledna
+process's own high-water mark (VmHWM, read by the worker), identically for both tools. LaPy and bundledna
 runs alternate (their order swaps every repetition) and medians are reported, with ratios
 only between runs of the same invocation.
 """
