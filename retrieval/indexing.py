@@ -143,6 +143,7 @@ def compute_shape(key: str, path: str, params: dict) -> dict:
                 required_k(p.k),
                 "all" if multi else "trivial",
                 max_beta=max(p.max_beta, beta if multi else 0),
+                keep_eigenvectors=False,  # descriptors need the eigenvalues only
             )
             opts = dict(k=p.k, normalization=p.normalization, reweight=p.reweight)
             trivial = shape_dna(spectra, form="trivial", **opts).values

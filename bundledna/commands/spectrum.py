@@ -77,7 +77,11 @@ def run(args) -> int:
     def progress(i, n, chi):
         print(f"  bundle {i + 1}/{n} chi={chi or '(none)'}", file=sys.stderr)
 
-    spectra = solve_bundles(problem, args.k, chis, max_beta=max_beta, progress=progress)
+    # only eigenvalues are written: dropping each bundle's eigenvectors keeps the peak memory
+    # of all bundles at that of one
+    spectra = solve_bundles(
+        problem, args.k, chis, max_beta=max_beta, progress=progress, keep_eigenvectors=False
+    )
     doc = spectra.as_dict(path=str(args.mesh))
     doc["seconds"] = time.perf_counter() - t0
     write_json(doc, args.json)
