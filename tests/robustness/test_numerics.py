@@ -3,8 +3,6 @@ eigenvalue, not enough memory; API and CLI."""
 
 from __future__ import annotations
 
-import inspect
-
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
@@ -118,10 +116,6 @@ def test_memory_estimate_and_refusal(problem):
     assert resources.available_memory() is None or resources.available_memory() > 0
 
 
-@pytest.mark.skipif(
-    "check_memory" not in inspect.getsource(spectra),
-    reason="pending: the lead wires resources.check_memory into spectra",
-)
 def test_memory_refusal_through_cli(problem, monkeypatch, tmp_path, capsys):
     p = write_off(tmp_path / "s.off", problem.V, problem.F)
     monkeypatch.setattr(resources, "available_memory", lambda: 100_000)
