@@ -11,10 +11,11 @@ import json
 import os
 import platform
 import time
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
+
+from retrieval import store
 
 PACKAGES = (
     "bundledna",
@@ -30,15 +31,8 @@ PACKAGES = (
 
 
 def package_versions() -> dict:
-    """Installed versions of the packages that determine the numbers (None when absent)."""
-    out = {}
-    for name in PACKAGES:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = None
-    out["python"] = platform.python_version()
-    return out
+    """Installed versions of the packages that determine the numbers, and Python's."""
+    return {**store.package_versions(PACKAGES), "python": platform.python_version()}
 
 
 def _plain(x):

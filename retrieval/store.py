@@ -182,10 +182,10 @@ class IndexParams:
         return cls(**{k: v for k, v in d.items() if k in names})
 
 
-def package_versions() -> dict:
-    """Installed versions of the packages that determine the numbers in an index."""
+def package_versions(names: tuple[str, ...] = VERSIONED_PACKAGES) -> dict:
+    """Installed versions of the packages that determine the numbers (None when absent)."""
     out = {}
-    for name in VERSIONED_PACKAGES:
+    for name in names:
         try:
             out[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
