@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 from ..output import write_json, write_text_atomic
+from .common import add_mesh_options
 
 
 def register(sub) -> None:
@@ -64,18 +65,8 @@ def register(sub) -> None:
         default=None,
         help="lattice steps per edge for P2/P3 zero sets (default 2*order)",
     )
-    p.add_argument(
-        "--generators",
-        choices=("shortest", "bfs"),
-        default="shortest",
-        help="tree-cotree variant (default shortest)",
-    )
+    add_mesh_options(p)
     p.add_argument("--bc", default="neumann", help="boundary condition (default neumann)")
-    p.add_argument(
-        "--largest-component",
-        action="store_true",
-        help="keep the largest connected component instead of refusing several",
-    )
     p.set_defaults(func=run)
 
 

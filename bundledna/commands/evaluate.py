@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 
 from ..output import write_json
+from .common import add_descriptor_options
 
 
 def register(sub) -> None:
@@ -15,18 +16,7 @@ def register(sub) -> None:
         "the Princeton Shape Benchmark measures, overall and per class.",
     )
     p.add_argument("index", metavar="INDEX", help="index folder")
-    p.add_argument(
-        "--descriptor",
-        choices=("trivial", "multi", "ranked"),
-        default=None,
-        help="stored descriptor to evaluate (default: the index's own)",
-    )
-    p.add_argument(
-        "--metric",
-        choices=("euclidean", "log"),
-        default="euclidean",
-        help="distance on the values or on their logarithms (default euclidean)",
-    )
+    add_descriptor_options(p, "evaluate")
     p.add_argument(
         "--json", metavar="OUT", default="-", help="output file, '-' for stdout (default)"
     )

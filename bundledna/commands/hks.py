@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..output import write_json, write_text_atomic
+from .common import add_mesh_options
 
 FORMATS = (".csv", ".npz")
 
@@ -51,17 +52,7 @@ def register(sub) -> None:
         help="Lagrange element order (default 1); values are taken at the vertices",
     )
     p.add_argument("--scaled", action="store_true", help="divide by the heat trace Z(t)")
-    p.add_argument(
-        "--generators",
-        choices=("shortest", "bfs"),
-        default="shortest",
-        help="tree-cotree variant (default shortest)",
-    )
-    p.add_argument(
-        "--largest-component",
-        action="store_true",
-        help="keep the largest connected component instead of refusing several",
-    )
+    add_mesh_options(p)
     p.add_argument("--out", required=True, metavar="FILE", help="output .csv or .npz")
     p.add_argument(
         "--ply",

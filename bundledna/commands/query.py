@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 
 from ..output import write_json
+from .common import add_descriptor_options
 
 
 def register(sub) -> None:
@@ -18,18 +19,7 @@ def register(sub) -> None:
     p.add_argument("index", metavar="INDEX", help="index folder (bundledna index --out)")
     p.add_argument("mesh", metavar="MESH", help="query mesh file")
     p.add_argument("--top", type=int, default=10, help="number of results (default 10)")
-    p.add_argument(
-        "--descriptor",
-        choices=("trivial", "multi", "ranked"),
-        default=None,
-        help="stored descriptor to search (default: the index's own)",
-    )
-    p.add_argument(
-        "--metric",
-        choices=("euclidean", "log"),
-        default="euclidean",
-        help="distance on the values or on their logarithms (default euclidean)",
-    )
+    add_descriptor_options(p, "search")
     p.add_argument(
         "--json",
         metavar="OUT",

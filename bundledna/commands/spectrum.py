@@ -6,6 +6,7 @@ import sys
 import time
 
 from ..output import write_json
+from .common import add_mesh_options
 
 
 def register(sub) -> None:
@@ -32,17 +33,7 @@ def register(sub) -> None:
         help="boundary condition: neumann (default), dirichlet, or one per boundary "
         "loop, comma-separated, loops ordered by smallest vertex index",
     )
-    p.add_argument(
-        "--generators",
-        choices=("shortest", "bfs"),
-        default="shortest",
-        help="tree-cotree variant (default shortest)",
-    )
-    p.add_argument(
-        "--largest-component",
-        action="store_true",
-        help="keep the largest connected component instead of refusing several",
-    )
+    add_mesh_options(p)
     p.add_argument(
         "--max-beta",
         type=int,
