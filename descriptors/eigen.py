@@ -4,13 +4,14 @@ A − σB (σ < 0, so SPD for A positive semidefinite) is factorized once with C
 cholespy, or with SuperLU when cholespy is unavailable or refuses the matrix. Two Krylov
 methods iterate on the factorization:
 
-- ``"block"``: a block Krylov–Schur (thick-restart block Lanczos) in the B-inner
-  product with full reorthogonalization. It solves ``block`` right-hand sides per call, which
-  CHOLMOD does 2–2.5× faster per column than single solves, and its dense work is BLAS-3.
-- ``"arpack"`` (what ``"auto"`` uses): ``scipy.sparse.linalg.eigsh`` (implicitly restarted
-  Lanczos, one vector at a time), the reference, and the fallback of the block method. On
-  the benchmark (2 cores, n = 100k) it needed fewer solves than the block method (154 vs
-  272) and ran faster, so the block method stays an option (``method="block"``).
+- ``"block"`` (what ``"auto"`` uses): thick-restart block Lanczos in the B-inner product
+  (:mod:`descriptors.lanczos`). It solves blocks of right-hand sides, which CHOLMOD does 2×
+  faster per column than single vectors, and its dense work is BLAS-3 with one pass over the
+  basis per step. Pairs whose residual stays above :data:`POLISH_RESIDUAL` get one step of
+  inverse iteration and a Rayleigh–Ritz with the others.
+- ``"arpack"``: ``scipy.sparse.linalg.eigsh`` (implicitly restarted Lanczos, one vector at a
+  time), the reference, and the fallback of the block method. On 100k unknowns its own
+  single-vector reorthogonalization was 76 % of its time (memory-bound BLAS-2).
 
 Small problems go to LAPACK's dense generalized solver.
 """
@@ -18,12 +19,15 @@ Small problems go to LAPACK's dense generalized solver.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+
+from .lanczos import DEFAULT_BLOCK, KrylovError, block_krylov_schur
 
 log = logging.getLogger(__name__)
 
@@ -33,14 +37,12 @@ DENSE_LIMIT = 600
 FACTORIZATIONS = ("auto", "cholmod", "superlu", "dense")
 METHODS = ("auto", "block", "arpack")
 
-# Default block size of the block method: CHOLMOD's per-column solve time stops improving
-# beyond ~8-16 columns, and a block must be at least as large as the largest eigenvalue
-# multiplicity expected (8 on a square flat torus) for exact-arithmetic Krylov to see it.
-DEFAULT_BLOCK = 8
-# Smallest n at which method="auto" picks the block method; None: never. The full benchmark
-# (bench/results.md, genus-2 100k, 2 cores) measured the block method slower than ARPACK
-# (solve 12.6 s vs 10.1 s, 272 vs 154 solves) and heavier (ncv = 5k basis), so auto is ARPACK.
-BLOCK_MIN: int | None = None
+# Ritz tolerance of the block method, ‖T x − θ x‖_B <= tol θ: on the 100k sphere and the
+# 89k genus-2 bundles, 1e-11 gave eigenvalues equal to ARPACK's (tol = 0) to 1e-13 with 5 %
+# fewer solves than 1e-12; the few pairs left above POLISH_RESIDUAL are polished.
+BLOCK_TOL = 1e-11
+# Pairs with a relative residual above this get one inverse-iteration step (see _polish).
+POLISH_RESIDUAL = 5e-10
 
 
 class EigenSolverError(RuntimeError):
@@ -61,9 +63,14 @@ class EigenResult:
     factorization : str
         ``"cholmod"``, ``"superlu"`` or ``"dense"``.
     solves : int
-        Number of linear solves with the factorization.
+        Number of linear solves with the factorization (columns).
     attempts : int
-        1 unless a retry with a larger Krylov space was needed.
+        1 unless a fallback or a retry with a larger Krylov space was needed.
+    method : str
+        ``"block"``, ``"arpack"`` or ``"dense"``.
+    seconds : dict
+        Wall time by phase: ``factorization``, ``solves``, ``dense`` (everything else:
+        orthogonalization, Rayleigh–Ritz, mass products, residuals) and ``total``.
     """
 
     eigenvalues: np.ndarray
@@ -73,14 +80,18 @@ class EigenResult:
     factorization: str
     solves: int
     attempts: int
+    method: str = "arpack"
+    seconds: dict = field(default_factory=dict)
 
 
 class _Factor:
     """Solve with (A − σB) by CHOLMOD or SuperLU, counting solves."""
 
     def __init__(self, C: sp.csc_matrix, kind: str):
+        t0 = time.perf_counter()
         self.n = C.shape[0]
         self.solves = 0
+        self.seconds = 0.0  # time spent in solves
         self.kind = kind
         if kind == "cholmod":
             from cholespy import CholeskySolverD, MatrixType
@@ -100,15 +111,19 @@ class _Factor:
                 diag_pivot_thresh=0.0,
                 options={"SymmetricMode": True},
             )
+        self.factor_seconds = time.perf_counter() - t0
 
     def solve(self, b: np.ndarray) -> np.ndarray:
+        t0 = time.perf_counter()
         self.solves += 1 if b.ndim == 1 else b.shape[1]
         if self.kind == "cholmod":
             b = np.ascontiguousarray(b, dtype=np.float64)
             x = np.zeros_like(b)
             self._chol.solve(b, x)
-            return x
-        return self._lu.solve(b)
+        else:
+            x = self._lu.solve(b)
+        self.seconds += time.perf_counter() - t0
+        return x
 
 
 def _factor(C: sp.csc_matrix, factorization: str) -> _Factor:
@@ -137,190 +152,7 @@ def residuals(A, B, lam: np.ndarray, X: np.ndarray, shift: float) -> np.ndarray:
 
     The floor keeps the residual of a zero eigenvalue meaningful when σ = 0.
     """
-    BX = B @ X
-    R = A @ X - BX * lam[None, :]
-    floor = max(abs(shift), 1e-8 * float(np.abs(lam).max(initial=0.0)))
-    scale = np.maximum(np.abs(lam), floor) * np.linalg.norm(BX, axis=0)
-    return np.linalg.norm(R, axis=0) / np.where(scale > 0, scale, 1.0)
-
-
-def _borthonormalize(
-    W: np.ndarray,
-    B: sp.spmatrix,
-    rng: np.random.Generator,
-    Q: np.ndarray | None = None,
-    ref: float | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """B-orthonormalize the columns of ``W`` (already B-orthogonal to ``Q``): ``W = Wn @ R``.
-
-    Cholesky QR twice; directions below rounding level (B-norm under 1e-10 ``ref``, default
-    the largest column norm) are replaced by random vectors B-orthogonal to ``Q`` and to the
-    rest, with zero rows in ``R`` (deflation).
-    """
-    b = W.shape[1]
-    R = np.eye(b)
-    for it in range(2):
-        M = W.T @ (B @ W)
-        M = 0.5 * (M + M.T)
-        s, U = np.linalg.eigh(M)
-        if it == 0 and ref is None:
-            ref = float(np.sqrt(max(np.diag(M).max(), 1e-300)))
-        keep = s > (1e-10 * ref) ** 2 if it == 0 else s > 1e-24 * max(s[-1], 1e-300)
-        if keep.all():
-            try:
-                Rc = np.linalg.cholesky(M).T  # M = Rc^T Rc
-            except np.linalg.LinAlgError:  # numerically indefinite: treat as rank deficient
-                keep = s > 1e-14 * max(s[-1], 1e-300)
-            else:
-                W = sla.solve_triangular(Rc, W.T, trans="T", lower=False).T
-                R = Rc @ R
-                continue
-        # Rank deficient: keep the well-determined directions, refill the rest at random.
-        sq = np.sqrt(s[keep])
-        Wk = (W @ U[:, keep]) / sq[None, :]
-        Rk = sq[:, None] * U[:, keep].T
-        Z = rng.standard_normal((W.shape[0], b - Wk.shape[1]))
-        basis = Wk if Q is None else np.hstack([Q, Wk])
-        for _ in range(2):
-            Z -= basis @ (basis.T @ (B @ Z))
-        Zn, _ = _borthonormalize(Z, B, rng)
-        W = np.hstack([Wk, Zn])
-        R = np.vstack([Rk, np.zeros((b - Wk.shape[1], b))]) @ R
-    return np.ascontiguousarray(W), R
-
-
-def block_krylov_schur(
-    B: sp.spmatrix,
-    solve,
-    k: int,
-    block: int = DEFAULT_BLOCK,
-    ncv: int | None = None,
-    tol: float = 1e-13,
-    maxiter: int | None = None,
-    X0: np.ndarray | None = None,
-    seed: int = 0,
-) -> tuple[np.ndarray, np.ndarray, int]:
-    """Largest eigenpairs θ of T = solve∘B (self-adjoint in the B-inner product).
-
-    Thick-restart block Lanczos with full reorthogonalization: the basis ``Q`` is kept
-    B-orthonormal and ``T Q[:, :m] = Q[:, :m + b] G`` is maintained exactly, so Rayleigh–Ritz
-    is on ``G[:m, :m]`` and the residual of a Ritz pair (θ, Q y) is ``‖G[m:, :m] y‖_B``.
-
-    Parameters
-    ----------
-    B : sparse (n, n)
-        Inner product (mass matrix).
-    solve : callable
-        ``solve(R)`` for an (n, b) C-contiguous block returns ``(A − σB)^{-1} R``.
-    k : int
-        Eigenpairs wanted.
-    block : int
-        Right-hand sides per solve.
-    ncv : int, optional
-        Basis size before a thick restart (default ``max(5k, k + 8 block)``).
-    tol : float
-        Converged when ``‖T x − θ x‖_B <= tol·θ``.
-    maxiter : int, optional
-        Maximum number of block solves (default ``max(100, 20 k / block)``).
-    X0 : (n, p) array, optional
-        Start block (e.g. eigenvectors of a nearby problem); random columns fill it up to
-        ``block`` columns.
-    seed : int
-        Seed of the random start.
-
-    Returns
-    -------
-    theta : (k,) array, descending
-    X : (n, k) array, B-orthonormal
-    steps : int
-        Block solves performed.
-
-    Raises
-    ------
-    EigenSolverError
-        If ``maxiter`` block solves do not converge all ``k`` pairs.
-    """
-    n = B.shape[0]
-    rng = np.random.default_rng(seed)
-    start = rng.standard_normal((n, block))
-    if X0 is not None:
-        X0 = np.asarray(X0, dtype=np.float64).reshape(n, -1)
-        # Random combinations of the previous eigenvectors fill half the start block, random
-        # vectors the rest. (Starting from all k columns made every block step cost k solves
-        # and was 3x slower than a cold start, measured; a start inside an invariant subspace
-        # deflates, and the deflation path is the least tested one.)
-        m = max(1, block // 2)
-        X0 = X0 @ rng.standard_normal((X0.shape[1], m))
-        start = np.hstack([X0, start[:, : block - m]])
-    b0 = start.shape[1]
-    if ncv is None:
-        # measured (100k sphere, k=50): ncv 300 at block 8 was 0.75x ARPACK, ncv ~2k-2.5k
-        # restarted so often that it was slower than ARPACK
-        ncv = max(5 * k, k + 8 * block)
-    ncv = min(n, max(ncv, k + 2 * block, 3 * b0))
-    if maxiter is None:
-        maxiter = max(100, 20 * k // block)
-    cap = ncv + b0 + block
-    Q = np.zeros((n, cap), order="F")
-    G = np.zeros((cap, cap))
-    Wn, _ = _borthonormalize(start, B, rng)
-    Q[:, :b0] = Wn
-    nq, ndone, steps = b0, 0, 0
-    while True:
-        # Extend: T applied to the pending block Q[:, ndone:nq].
-        bs = nq - ndone
-        W = solve(np.ascontiguousarray(B @ Q[:, ndone:nq]))
-        steps += 1
-        Qa = Q[:, :nq]
-        BW = B @ W
-        ref = float(np.sqrt(max(np.einsum("ij,ij->j", W, BW).max(), 1e-300)))
-        h = Qa.T @ BW
-        W -= Qa @ h
-        h2 = Qa.T @ (B @ W)  # second pass: full reorthogonalization to working precision
-        W -= Qa @ h2
-        h += h2
-        Wn, R = _borthonormalize(W, B, rng, Qa, ref)
-        if np.linalg.svd(R, compute_uv=False).min() < 1e-3 * ref:
-            # Near breakdown (e.g. a warm start close to an invariant subspace): normalizing
-            # amplified the rounding left along Q, so orthogonalize once more (DGKS).
-            h3 = Qa.T @ (B @ Wn)
-            Wn -= Qa @ h3
-            Wn, R2 = _borthonormalize(Wn, B, rng, Qa, 1.0)
-            h += h3 @ R
-            R = R2 @ R
-        G[:nq, ndone:nq] = h
-        G[nq : nq + bs, ndone:nq] = R
-        Q[:, nq : nq + bs] = Wn
-        ndone, nq = nq, nq + bs
-        if ndone < k:
-            continue
-        H = G[:ndone, :ndone]
-        theta, Y = np.linalg.eigh(0.5 * (H + H.T))
-        theta, Y = theta[::-1], Y[:, ::-1]
-        res = np.linalg.norm(G[ndone:nq, :ndone] @ Y[:, :k], axis=0)
-        nconv = int(np.argmin(np.append(res <= tol * np.abs(theta[:k]), False)))
-        if nconv >= k:
-            X = Q[:, :ndone] @ Y[:, :k]
-            return theta[:k].copy(), X, steps
-        if steps >= maxiter:
-            raise EigenSolverError(
-                f"block eigensolver converged {nconv} of {k} eigenpairs in {steps} block "
-                f"solves (maxiter={maxiter}); try a larger ncv or maxiter"
-            )
-        if nq + bs > ncv + b0 + block:
-            # Thick restart (Krylov–Schur): keep the best Ritz vectors and the pending block.
-            p = min(ndone - 1, k + max(bs, (ncv - k - bs) // 2))
-            keepQ = Q[:, :ndone] @ Y[:, :p]
-            pend = Q[:, ndone:nq].copy()
-            Gb = G[ndone:nq, :ndone] @ Y[:, :p]
-            Q[:, :p] = keepQ
-            Q[:, p : p + bs] = pend
-            del keepQ, pend
-            G[:] = 0.0
-            G[:p, :p] = np.diag(theta[:p])
-            G[p : p + bs, :p] = Gb
-            ndone, nq = p, p + bs
-            log.debug("block Krylov-Schur restart: kept %d Ritz vectors, %d converged", p, nconv)
+    return _residual_norms(A @ X, B @ X, lam, shift)
 
 
 def eigensolve(
@@ -351,21 +183,20 @@ def eigensolve(
         ``"auto"``: dense below :data:`DENSE_LIMIT` unknowns, else CHOLMOD, else SuperLU.
     tol : float
         Relative tolerance on the shift-invert residual ``‖T x − θ x‖_B / θ``
-        (0: ARPACK's machine precision; the block method then uses 1e-13).
+        (0: ARPACK's machine precision; the block method then uses :data:`BLOCK_TOL`).
     v0 : (n,) array, optional
         ARPACK start vector (default: a fixed pseudo-random vector, for reproducibility); for
-        the block method, the first column of the start block.
+        the block method, a column of the start block.
     ncv : int, optional
         Krylov basis size (ARPACK default ``max(2k + 1, 20)``; block default
-        ``max(5k, k + 8 block)``).
+        ``2k + 4 block``).
     method : {"auto", "block", "arpack"}
-        ``"auto"``: ARPACK; block Krylov–Schur from :data:`BLOCK_MIN` unknowns on if that is
-        set (falling back to ARPACK if it does not converge).
+        ``"auto"``: the block method, falling back to ARPACK if it does not converge.
     block : int
         Block size of the block method.
     X0 : (n, p) array, optional
-        Warm start for the block method (e.g. the previous frame's eigenvectors); ARPACK uses
-        the sum of its columns as ``v0``.
+        Warm start (e.g. the previous frame's eigenvectors); ARPACK uses the sum of its
+        columns as ``v0``.
     maxiter : int, optional
         Block method: maximum block solves; ARPACK: maximum restarts (then no retry).
 
@@ -382,6 +213,7 @@ def eigensolve(
         raise ValueError(f"factorization must be one of {FACTORIZATIONS}")
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}")
+    t_start = time.perf_counter()
     n = A.shape[0]
     if k < 1:
         raise EigenSolverError(f"k must be at least 1, got {k}")
@@ -392,45 +224,99 @@ def eigensolve(
     if factorization == "dense" or (factorization == "auto" and (n <= DENSE_LIMIT or k >= n - 1)):
         Ad, Bd = A.toarray(), B.toarray()
         lam, X = sla.eigh(Ad, Bd, subset_by_index=[0, k - 1])
-        return EigenResult(lam, X, residuals(A, B, lam, X, shift), shift, "dense", 0, 1)
+        total = time.perf_counter() - t_start
+        secs = {"factorization": 0.0, "solves": 0.0, "dense": total, "total": total}
+        return EigenResult(
+            lam, X, residuals(A, B, lam, X, shift), shift, "dense", 0, 1, "dense", secs
+        )
 
     C = (A - shift * B).tocsc()
     fac = _factor(C, factorization)
     attempts = 0
-    # The block method needs room for k vectors plus a few blocks; "auto" uses it from
-    # BLOCK_MIN unknowns on, if set (ARPACK was faster at 10k and 100k, measured).
-    use_block = method == "block" or (method == "auto" and BLOCK_MIN is not None and n >= BLOCK_MIN)
-    if use_block and k + 3 * block <= n:
+    block = int(block)
+    if block < 1:
+        raise ValueError(f"block must be at least 1, got {block}")
+    if method in ("auto", "block") and k + 3 * block <= n:
         attempts += 1
         if X0 is None and v0 is not None:
             X0 = np.asarray(v0, dtype=np.float64).reshape(n, 1)
         try:
+            Bcsr = B.tocsr()  # the block products run row-wise over several vectors
             theta, X, _ = block_krylov_schur(
-                B,
+                Bcsr,
                 fac.solve,
                 k,
                 block=block,
                 ncv=ncv,
-                tol=tol if tol > 0 else 1e-13,
+                tol=tol if tol > 0 else BLOCK_TOL,
                 maxiter=maxiter,
                 X0=X0,
             )
-            lam = shift + 1.0 / theta
-            idx = np.argsort(lam)
-            lam, X = lam[idx], X[:, idx]
-            return EigenResult(
-                lam, X, residuals(A, B, lam, X, shift), shift, fac.kind, fac.solves, attempts
-            )
-        except EigenSolverError as exc:
+            lam = shift + 1.0 / theta  # θ descending: λ ascending
+            lam, X, res = _polish(A, Bcsr, lam, X, shift, fac)
+            return _result(lam, X, res, shift, fac, attempts, "block", t_start)
+        except KrylovError as exc:
             if method == "block":
-                raise
+                raise EigenSolverError(str(exc)) from None
             log.warning("%s; falling back to ARPACK", exc)
     if v0 is None and X0 is not None:
         v0 = np.asarray(X0, dtype=np.float64).reshape(n, -1).sum(axis=1)
-    return _arpack(A, B, k, shift, fac, tol, v0, ncv, maxiter, attempts)
+    return _arpack(A, B, k, shift, fac, tol, v0, ncv, maxiter, attempts, t_start)
 
 
-def _arpack(A, B, k, shift, fac, tol, v0, ncv, maxiter, attempts) -> EigenResult:
+def _result(lam, X, res, shift, fac, attempts, method, t_start) -> EigenResult:
+    total = time.perf_counter() - t_start
+    secs = {
+        "factorization": fac.factor_seconds,
+        "solves": fac.seconds,
+        "dense": total - fac.factor_seconds - fac.seconds,
+        "total": total,
+    }
+    return EigenResult(lam, X, res, shift, fac.kind, fac.solves, attempts, method, secs)
+
+
+def _polish(A, B, lam, X, shift, fac):
+    """Residuals of the pairs, after one inverse-iteration step for those above the target.
+
+    A Ritz vector of the shift-invert operator carries rounding in its high-frequency part,
+    which ``A`` amplifies by up to λ_max; one more application of ``(A − σB)^{-1} B`` damps
+    it by λ/λ_max. The polished vectors and the others are then put through Rayleigh–Ritz
+    together, so the result stays B-orthonormal and sorted.
+    """
+    AX, BX = A @ X, B @ X
+    res = _residual_norms(AX, BX, lam, shift)
+    bad = np.flatnonzero(res > POLISH_RESIDUAL)
+    if not bad.size:
+        return lam, X, res
+    good = np.setdiff1d(np.arange(X.shape[1]), bad)
+    Y = fac.solve(np.ascontiguousarray(BX[:, bad]))
+    Xg, BXg = X[:, good], BX[:, good]
+    for _ in range(2):
+        Y -= Xg @ (BXg.T @ Y)
+    BY = B @ Y
+    M = Y.T @ BY
+    L = np.linalg.cholesky(0.5 * (M + M.T))
+    Li = sla.solve_triangular(L, np.eye(L.shape[0]), lower=True).T
+    Y, BY = Y @ Li, BY @ Li
+    AY = A @ Y
+    Z = np.hstack([Xg, Y])
+    AZ = np.hstack([AX[:, good], AY])
+    H = Z.T @ AZ
+    mu, U = np.linalg.eigh(0.5 * (H + H.T))
+    X = Z @ U
+    res = _residual_norms(AZ @ U, np.hstack([BXg, BY]) @ U, mu, shift)
+    log.debug("polished %d eigenpairs; max residual %.1e", bad.size, res.max())
+    return mu, X, res
+
+
+def _residual_norms(AX, BX, lam, shift) -> np.ndarray:
+    R = AX - BX * lam[None, :]
+    floor = max(abs(shift), 1e-8 * float(np.abs(lam).max(initial=0.0)))
+    scale = np.maximum(np.abs(lam), floor) * np.linalg.norm(BX, axis=0)
+    return np.linalg.norm(R, axis=0) / np.where(scale > 0, scale, 1.0)
+
+
+def _arpack(A, B, k, shift, fac, tol, v0, ncv, maxiter, attempts, t_start) -> EigenResult:
     n = A.shape[0]
     op = spla.LinearOperator((n, n), matvec=fac.solve, matmat=fac.solve, dtype=np.float64)
     if v0 is None:
@@ -459,6 +345,4 @@ def _arpack(A, B, k, shift, fac, tol, v0, ncv, maxiter, attempts) -> EigenResult
         )
     idx = np.argsort(lam)
     lam, X = lam[idx], X[:, idx]
-    return EigenResult(
-        lam, X, residuals(A, B, lam, X, shift), shift, fac.kind, fac.solves, attempts
-    )
+    return _result(lam, X, residuals(A, B, lam, X, shift), shift, fac, attempts, "arpack", t_start)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from descriptors import eigen
+from descriptors import eigen, lanczos
 from descriptors.eigen import EigenSolverError, eigensolve
 from descriptors.spectra import default_shift, prepare, solve_bundles
 from descriptors.topology import transition_set
@@ -123,19 +123,21 @@ def test_rank_deficient_block_is_orthonormalized(torus):
     rng = np.random.default_rng(1)
     W = rng.standard_normal((B.shape[0], 3))
     W = np.hstack([W, W[:, :2] * 2.0])  # rank 3 of 5
-    Wn, R = eigen._borthonormalize(W, B, rng)
+    Wn, BWn, R = lanczos._chol_qr(W, B @ W, B, np.zeros((W.shape[0], 0)), rng)
     assert np.abs(Wn.T @ (B @ Wn) - np.eye(5)).max() < 1e-12
+    assert np.abs(BWn - B @ Wn).max() < 1e-12 * np.abs(BWn).max()
     assert np.abs(Wn @ R - W).max() < 1e-10 * np.abs(W).max()
 
 
-def test_auto_uses_block_above_threshold(torus, reference, monkeypatch):
+def test_auto_uses_the_block_method(torus, reference):
     _, mats = torus
     sig, ref = reference
     A, B = mats["10"]
-    monkeypatch.setattr(eigen, "BLOCK_MIN", 100)
     r = eigensolve(A, B, K, sig)
-    assert r.solves % eigen.DEFAULT_BLOCK == 0  # block solves only
-    assert rel(ref["10"][1].eigenvalues, r.eigenvalues) < 1e-8
+    assert r.method == "block" and r.attempts == 1
+    assert rel(ref["10"][1].eigenvalues, r.eigenvalues) < 1e-10
+    assert r.residuals.max() <= 1e-9
+    assert set(r.seconds) == {"factorization", "solves", "dense", "total"}
 
 
 def test_non_convergence_raises(torus, reference):
@@ -152,10 +154,9 @@ def test_auto_falls_back_to_arpack(torus, reference, monkeypatch):
     _, mats = torus
     sig, ref = reference
     A, B = mats["10"]
-    monkeypatch.setattr(eigen, "BLOCK_MIN", 100)
 
     def fail(*a, **kw):
-        raise EigenSolverError("block eigensolver converged 0 of 20 eigenpairs")
+        raise lanczos.KrylovError("block eigensolver converged 0 of 20 eigenpairs")
 
     monkeypatch.setattr(eigen, "block_krylov_schur", fail)
     r = eigensolve(A, B, K, sig)

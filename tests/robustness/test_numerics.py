@@ -11,6 +11,7 @@ import descriptors.eigen as eigen
 import descriptors.resources as resources
 import descriptors.spectra as spectra
 from descriptors.eigen import EigenSolverError
+from descriptors.lanczos import KrylovError
 from descriptors.resources import ResourceError, check_memory, estimate_factor_memory
 from descriptors.spectra import prepare, solve_bundle
 from experiments.shapes import sphere
@@ -30,7 +31,7 @@ def arpack_only(monkeypatch):
     if hasattr(eigen, "block_krylov_schur"):
 
         def no_block(*a, **kw):
-            raise EigenSolverError("block method disabled by the test")
+            raise KrylovError("block method disabled by the test")
 
         monkeypatch.setattr(eigen, "block_krylov_schur", no_block)
 

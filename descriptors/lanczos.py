@@ -1,0 +1,245 @@
+"""Thick-restart block Lanczos (block Krylov–Schur) for a shift-invert operator.
+
+``T = (A − σB)^{-1} B`` is self-adjoint in the B-inner product; its largest eigenvalues θ are
+the eigenvalues λ = σ + 1/θ of A f = λ B f nearest above σ. The method keeps a B-orthonormal
+basis ``Q`` (contiguous columns) and the exact relation ``T Q[:, :m] = Q[:, :m + b] G``,
+so Rayleigh–Ritz is on the small matrix ``G[:m, :m]`` and the residual of a Ritz pair is read
+off ``G`` without touching the basis.
+
+Where the dense work goes, and why it is shaped this way (measured at n = 100k, k = 50):
+
+- Each step solves one block of ``b`` right-hand sides (CHOLMOD solves blocks 2× faster per
+  column than single vectors) and costs two sparse products with B.
+- The structural Lanczos coefficients (previous block, or the kept Ritz vectors after a
+  restart) are known from ``G`` and subtracted without reading the basis; the diagonal block
+  needs only the pending block's B-image, which the solve's right-hand side already holds.
+- What is left is rounding, along every basis vector: a single classical Gram–Schmidt pass
+  over the whole basis removes it (two reads of the basis, BLAS-3), and a second pass runs
+  only when that pass removed a noticeable part of the norm (the DGKS criterion). Two full
+  passes per step, as a plain block Lanczos does, cost twice as much for nothing.
+- The basis is bounded (thick restart); converged Ritz vectors are locked at a restart, so
+  the restart's basis rotation only touches the active part.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+log = logging.getLogger(__name__)
+
+# CHOLMOD (cholespy) solves 4-64 right-hand sides at about the same cost per column; blocks of
+# 8 converged in the fewest column solves among 8/12/16 on the 100k sphere and genus-2 meshes,
+# and a block must not be smaller than the largest multiplicity expected (8 on a square flat
+# torus) for the Krylov space to see a whole eigenspace at once.
+DEFAULT_BLOCK = 8
+
+# DGKS: reorthogonalize again when the pass removed more than this fraction of the norm.
+_DGKS = 0.7
+
+
+class KrylovError(RuntimeError):
+    """The block Krylov–Schur iteration did not converge."""
+
+
+def _chol_qr(
+    W: np.ndarray, BW: np.ndarray, B: sp.spmatrix, Q: np.ndarray, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """B-orthonormalize the columns of ``W`` (already B-orthogonal to the columns of ``Q``).
+
+    Returns ``Wn, BWn, R`` with ``W = Wn R``. The columns are scaled to unit B-norm first, so
+    a column that is tiny next to the others (an eigenvector already in the basis, seen
+    again) is still resolved. Directions that are linearly dependent on the others are
+    replaced by random columns B-orthogonal to ``Q`` and to the rest (deflation), with zero
+    rows in ``R``.
+    """
+    b = W.shape[1]
+    M = W.T @ BW
+    d = np.sqrt(np.maximum(np.diag(M), 0.0))
+    dinv = np.divide(1.0, d, out=np.zeros_like(d), where=d > 0)
+    Ms = dinv[:, None] * (0.5 * (M + M.T)) * dinv[None, :]
+    L = None
+    try:
+        L = np.linalg.cholesky(Ms)
+        if np.diag(L).min() < 1e-6:  # nearly dependent: CholQR would lose orthogonality
+            L = None
+    except np.linalg.LinAlgError:
+        pass
+    if L is not None:
+        # a b x b triangular inverse and one GEMM: cheaper than a triangular solve with n
+        # right-hand sides, and as accurate at this size
+        Li = dinv[:, None] * sla.solve_triangular(L, np.eye(b), lower=True, check_finite=False).T
+        Wn, BWn, R = W @ Li, BW @ Li, L.T * d[None, :]
+        if np.abs(Wn.T @ BWn - np.eye(b)).max() > 1e-12:  # ill-conditioned block: once more
+            Wn, BWn, R2 = _chol_qr(Wn, B @ Wn, B, Q, rng)
+            R = R2 @ R
+        return Wn, BWn, R
+    # Rank deficient: keep the well-determined directions, refill the rest at random.
+    s, U = np.linalg.eigh(Ms)
+    keep = s > 1e-10 * max(s[-1], 1e-300)
+    sq = np.sqrt(s[keep])
+    Wk = W @ ((dinv[:, None] * U[:, keep]) / sq[None, :])
+    Rk = (sq[:, None] * U[:, keep].T) * d[None, :]
+    # dividing by small singular values amplified what was left along Q
+    for _ in range(2):
+        Wk -= Q @ (Q.T @ (B @ Wk))
+    Wk, BWk, R1 = _chol_qr(Wk, B @ Wk, B, Q, rng)
+    Z = rng.standard_normal((W.shape[0], b - Wk.shape[1]))
+    basis = np.hstack([Q, Wk])
+    for _ in range(2):
+        Z -= basis @ (basis.T @ (B @ Z))
+    Zn, BZn, _ = _chol_qr(Z, B @ Z, B, basis, rng)
+    Wn = np.ascontiguousarray(np.hstack([Wk, Zn]))
+    BWn = np.ascontiguousarray(np.hstack([BWk, BZn]))
+    R = np.vstack([R1 @ Rk, np.zeros((b - Wk.shape[1], b))])
+    return Wn, BWn, R
+
+
+def block_krylov_schur(
+    B: sp.spmatrix,
+    solve: Callable[[np.ndarray], np.ndarray],
+    k: int,
+    block: int = DEFAULT_BLOCK,
+    ncv: int | None = None,
+    tol: float = 1e-13,
+    maxiter: int | None = None,
+    X0: np.ndarray | None = None,
+    seed: int = 0,
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """Largest ``k`` eigenpairs θ of T = solve∘B (self-adjoint in the B-inner product).
+
+    Parameters
+    ----------
+    B : sparse (n, n)
+        Inner product (mass matrix); CSR is fastest for the block products.
+    solve : callable
+        ``solve(R)`` for an (n, b) C-contiguous block returns ``(A − σB)^{-1} R``.
+    k : int
+        Eigenpairs wanted.
+    block : int
+        Right-hand sides per solve.
+    ncv : int, optional
+        Largest basis size before a thick restart (default ``2k + 4 block``).
+    tol : float
+        A Ritz pair is converged when ``‖T x − θ x‖_B <= tol·θ``.
+    maxiter : int, optional
+        Maximum number of block solves (default ``max(100, 40 k / block)``).
+    X0 : (n, p) array, optional
+        Start block (e.g. eigenvectors of a nearby problem): random combinations of its
+        columns fill half the first block, random vectors the rest.
+    seed : int
+        Seed of the random start.
+
+    Returns
+    -------
+    theta : (k,) array, descending
+    X : (n, k) array, B-orthonormal columns
+    steps : int
+        Block solves performed.
+
+    Raises
+    ------
+    KrylovError
+        If ``maxiter`` block solves do not converge all ``k`` pairs.
+    """
+    n = B.shape[0]
+    rng = np.random.default_rng(seed)
+    b = int(block)
+    start = rng.standard_normal((n, b))
+    if X0 is not None:
+        X0 = np.asarray(X0, dtype=np.float64).reshape(n, -1)
+        # All k previous eigenvectors as the start would make every block k columns wide
+        # (measured 3x slower than a cold start); their random combinations carry the
+        # information in a block of the usual width.
+        m = max(1, b // 2)
+        start[:, :m] = X0 @ rng.standard_normal((X0.shape[1], m))
+    if ncv is None:
+        ncv = 2 * k + 4 * b
+    ncv = min(n, max(ncv, k + 2 * b))
+    if maxiter is None:
+        maxiter = max(100, 40 * k // b)
+    cap = ncv + 2 * b
+    # Column j of the F-ordered basis is contiguous, so Q[:, :m] is one contiguous block and
+    # every product with it is a single BLAS-3 call without copies.
+    Q = np.zeros((n, cap), order="F")
+    G = np.zeros((cap, cap))
+    Wn, BQp, _ = _chol_qr(start, B @ start, B, Q[:, :0], rng)
+    Q[:, :b] = Wn
+    nl = 0  # locked Ritz vectors at the front of Q
+    loc0 = 0  # first column with structurally nonzero coefficients
+    ndone, nq, steps = 0, b, 0
+    while True:
+        bs = nq - ndone
+        W = solve(BQp)
+        steps += 1
+        # Structural coefficients, known from G by the B-symmetry of T.
+        if ndone > loc0:
+            W -= Q[:, loc0:ndone] @ G[ndone:nq, loc0:ndone].T
+        alpha = BQp.T @ W
+        alpha = 0.5 * (alpha + alpha.T)
+        W -= Q[:, ndone:nq] @ alpha
+        G[loc0:ndone, ndone:nq] = G[ndone:nq, loc0:ndone].T
+        G[ndone:nq, ndone:nq] = alpha
+        # Rounding left along the whole basis: one CGS pass, a second one if DGKS asks.
+        for _ in range(3):
+            BW = B @ W
+            h = Q[:, :nq].T @ BW
+            before = np.einsum("ij,ij->j", W, BW)
+            W -= Q[:, :nq] @ h
+            G[:nq, ndone:nq] += h
+            after = before - np.einsum("ij,ij->j", h, h)
+            if np.all(after > _DGKS**2 * before):
+                break
+        BW = B @ W
+        Wn, BQp, R = _chol_qr(W, BW, B, Q[:, :nq], rng)
+        del W, BW
+        G[nq : nq + bs, ndone:nq] = R
+        Q[:, nq : nq + bs] = Wn
+        loc0, ndone, nq = ndone, nq, nq + bs
+        if ndone < k:
+            continue
+        # Rayleigh–Ritz on the active part; locked pairs keep their θ.
+        H = G[nl:ndone, nl:ndone]
+        theta, Y = np.linalg.eigh(0.5 * (H + H.T))
+        theta, Y = theta[::-1], Y[:, ::-1]
+        ka = k - nl
+        res = np.linalg.norm(G[ndone:nq, nl:ndone] @ Y[:, :ka], axis=0)
+        ok = res <= tol * np.abs(theta[:ka])
+        nconv = ka if ok.all() else int(np.argmin(ok))
+        if nconv >= ka:
+            X = np.hstack([Q[:, :nl], Q[:, nl:ndone] @ Y[:, :ka]])
+            th = np.concatenate([np.diag(G)[:nl], theta[:ka]])
+            order = np.argsort(-th)
+            return th[order], X[:, order], steps
+        if steps >= maxiter:
+            raise KrylovError(
+                f"block eigensolver converged {nl + nconv} of {k} eigenpairs in {steps} block "
+                f"solves (maxiter={maxiter}); try a larger ncv or maxiter"
+            )
+        if nq + bs > cap - b:
+            # Thick restart: lock the converged leading pairs, keep the best active Ritz
+            # vectors and the pending block.
+            keep = min(ndone - nl - bs, max(ka + bs, (ncv + k) // 2 - nl))
+            keep = max(keep, nconv)
+            # (Yᵀ Qᵀ)ᵀ is F-ordered like Q: the copy back is contiguous, not a transpose
+            rot = (Y[:, :keep].T @ Q[:, nl:ndone].T).T
+            pend = Q[:, ndone:nq].copy(order="F")
+            Gb = G[ndone:nq, nl:ndone] @ Y[:, :keep]
+            lockedG = np.diag(G)[:nl].copy()
+            Q[:, nl : nl + keep] = rot
+            del rot
+            G[:] = 0.0
+            G[:nl, :nl] = np.diag(lockedG)
+            G[nl : nl + keep, nl : nl + keep] = np.diag(theta[:keep])
+            p = nl + keep
+            Q[:, p : p + bs] = pend
+            # converged pairs are exact up to tol: dropping their coupling locks them
+            Gb[:, :nconv] = 0.0
+            G[p : p + bs, nl:p] = Gb
+            nl += nconv
+            loc0, ndone, nq = nl, p, p + bs
+            log.debug("block Krylov-Schur restart: %d locked, %d kept", nl, keep - nconv)
