@@ -16,7 +16,8 @@ import numpy as np
 
 from .eigen import DENSE_LIMIT, EigenResult, eigensolve
 from .fem import Discretization, discretize
-from .mesh import MeshInfo, edge_lengths, mesh_info, read_mesh, validate_mesh
+from .mesh import MeshInfo, edge_lengths, mesh_info, validate_mesh
+from .mesh_io import read_mesh
 from .resources import check_memory
 from .topology import Generators, all_chis, edge_topology, parse_chi, transition_set, tree_cotree
 

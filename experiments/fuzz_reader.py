@@ -1,6 +1,6 @@
 """Fuzz the mesh readers: mutated OBJ/OFF/PLY/STL files must give a mesh or a MeshError.
 
-    python -m experiments.fuzz_reader --seconds 300            # fuzz descriptors.mesh.read_mesh
+    python -m experiments.fuzz_reader --seconds 300            # fuzz descriptors.mesh_io.read_mesh
     python -m experiments.fuzz_reader --seconds 30 --target igl   # show libigl's own failures
     python -m experiments.fuzz_reader --make-seeds              # (re)write the seed files
 
@@ -78,7 +78,8 @@ def _worker(target: str) -> None:
     import logging
 
     logging.disable(logging.CRITICAL)
-    from descriptors.mesh import MeshError, read_mesh, validate_mesh
+    from descriptors.mesh import MeshError, validate_mesh
+    from descriptors.mesh_io import read_mesh
 
     if target == "igl":
         import igl
@@ -383,7 +384,7 @@ def main(argv: list[str] | None = None) -> int:
         "--target",
         choices=("reader", "igl"),
         default="reader",
-        help="reader: descriptors.mesh (default); igl: libigl read + cotmatrix",
+        help="reader: descriptors.mesh_io (default); igl: libigl read + cotmatrix",
     )
     ap.add_argument(
         "--out",

@@ -83,7 +83,8 @@ def cotan_spectrum(V: np.ndarray, F: np.ndarray, k: int) -> tuple[np.ndarray, fl
 def _baseline_one(path: str, k: int) -> tuple[np.ndarray, float]:
     from threadpoolctl import threadpool_limits
 
-    from descriptors.mesh import read_mesh, validate_mesh
+    from descriptors.mesh import validate_mesh
+    from descriptors.mesh_io import read_mesh
 
     # the index already reported each mesh's validation warnings; do not repeat them here
     mesh_log = logging.getLogger("descriptors.mesh")
@@ -461,7 +462,8 @@ def write_shared_dataset(
 
     import igl
 
-    from descriptors.mesh import read_mesh, validate_mesh
+    from descriptors.mesh import validate_mesh
+    from descriptors.mesh_io import read_mesh
     from experiments.shapes import add_noise, bend, remesh, rigid_motion
 
     if not meshes.is_dir():

@@ -9,7 +9,8 @@ import scipy.sparse as sp
 
 from descriptors.bundle import vertex_signs
 from descriptors.fem import discretize, local_matrices
-from descriptors.mesh import edge_lengths, read_mesh, validate_mesh
+from descriptors.mesh import edge_lengths, validate_mesh
+from descriptors.mesh_io import read_mesh
 from descriptors.topology import edge_topology, transition_set, tree_cotree
 from experiments.shapes import sphere, torus_of_revolution
 from tests.conftest import shared_mesh

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from descriptors.mesh import MeshError, edge_lengths, mesh_info, read_mesh, validate_mesh
+from descriptors.mesh import MeshError, edge_lengths, mesh_info, validate_mesh
+from descriptors.mesh_io import read_mesh
 from experiments.shapes import (
     flat_cylinder,
     flat_klein_bottle,

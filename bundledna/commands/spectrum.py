@@ -47,7 +47,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from descriptors.mesh import display_path
+    from descriptors.mesh_io import display_path
     from descriptors.spectra import MAX_ALL_BETA, load_mesh, prepare, select_bundles, solve_bundles
 
     if args.k < 1:

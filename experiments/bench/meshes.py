@@ -17,9 +17,9 @@ from descriptors.mesh import (
     MeshError,
     edge_lengths,
     face_areas_from_lengths,
-    read_mesh,
     validate_mesh,
 )
+from descriptors.mesh_io import read_mesh
 
 log = logging.getLogger(__name__)
 
@@ -102,7 +102,7 @@ def cache_mesh(folder: Path, name: str, V: np.ndarray, F: np.ndarray) -> Path:
 
 
 def load_cached(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
-    """V, F from a cached .npz, or any mesh file read by descriptors.mesh.read_mesh."""
+    """V, F from a cached .npz, or any mesh file read by descriptors.mesh_io.read_mesh."""
     path = Path(path)
     if path.suffix == ".npz":
         with np.load(path, allow_pickle=False) as z:

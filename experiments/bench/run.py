@@ -3,8 +3,8 @@
 Run ``python -m experiments.bench [--quick] [--reps N] [--out DIR]``. Every timed run is a
 fresh ``python -m experiments.bench.worker`` subprocess with ``OPENBLAS_NUM_THREADS=1``
 (also OMP/MKL); wall time is measured around the whole process and peak memory is that
-process's own high-water mark (VmHWM, read by the worker), identically for both tools. LaPy and bundledna
-runs alternate (their order swaps every repetition) and medians are reported, with ratios
+process's own high-water mark (VmHWM, read by the worker), identically for both tools. LaPy and
+bundledna runs alternate (their order swaps every repetition) and medians are reported, with ratios
 only between runs of the same invocation.
 """
 
@@ -125,7 +125,7 @@ def real_meshes(limit_vertices: int | None) -> list[dict]:
     if not MESHES.exists():
         log.info("no shared meshes at %s; skipping real meshes", MESHES)
         return []
-    from descriptors.mesh import read_mesh
+    from descriptors.mesh_io import read_mesh
 
     out = []
     for p in sorted(MESHES.iterdir()):

@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from descriptors.mesh import MeshError, read_mesh
+from descriptors.mesh import MeshError
+from descriptors.mesh_io import read_mesh
 from tests.robustness.helpers import SEEDS, cli_error, cli_ok
 
 SPHERE_OFF = SEEDS / "sphere.off"
@@ -89,7 +90,7 @@ def test_wrong_extension_is_sniffed(tmp_path, caplog, capsys):
     V0, F0 = read_mesh(SPHERE_OFF)
     off_as_obj = tmp_path / "sphere.obj"
     off_as_obj.write_bytes(SPHERE_OFF.read_bytes())
-    with caplog.at_level(logging.WARNING, logger="descriptors.mesh"):
+    with caplog.at_level(logging.WARNING, logger="descriptors.mesh_io"):
         V, F = read_mesh(off_as_obj)
     assert "content is OFF, not OBJ" in caplog.text
     assert np.array_equal(V, V0) and np.array_equal(F, F0)
@@ -132,7 +133,8 @@ def test_huge_count_in_header_does_not_allocate(tmp_path, name):
         import resource, sys
         resource.setrlimit(resource.RLIMIT_AS, (1 << 30, 1 << 30))
         from bundledna.cli import main
-        from descriptors.mesh import MeshError, read_mesh
+        from descriptors.mesh import MeshError
+        from descriptors.mesh_io import read_mesh
         try:
             read_mesh({str(p)!r})
         except MeshError as exc:

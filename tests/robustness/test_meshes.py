@@ -11,7 +11,8 @@ import types
 import numpy as np
 import pytest
 
-from descriptors.mesh import MeshError, read_mesh, validate_mesh
+from descriptors.mesh import MeshError, validate_mesh
+from descriptors.mesh_io import read_mesh
 from descriptors.spectra import (
     MAX_ALL_BETA,
     BundleSelectionError,
