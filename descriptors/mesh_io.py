@@ -14,6 +14,7 @@ from __future__ import annotations
 import logging
 import os
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -153,8 +154,241 @@ def _faces_from_rows(rows: list[list[bytes]], name: str, counted: bool) -> np.nd
     return _triangulate(counts, flat, name)
 
 
+# ---------------------------------------------------------------------------------------------
+# Fast paths. Splitting a 100k-vertex file line by line in Python costs most of a second, so the
+# common layouts (one element per line, the same number of tokens on every line of a block) are
+# read from byte offsets found by numpy, each block tokenized in one call and converted by the
+# same numpy casts. A fast path returns None on anything it does not recognise, and the
+# line-by-line reader then reads the file (and words the error): both accept the same files and
+# return the same arrays.
+# ---------------------------------------------------------------------------------------------
+
+# ``bytes.split()`` separates tokens at these bytes; every other byte below 33 is a token byte to
+# it, and a file holding one is left to the line-by-line reader.
+_WHITESPACE = b" \t\n\r\x0b\x0c"
+_CONTROL = bytes(i for i in range(33) if i not in _WHITESPACE)
+_DIGITS_AND_SPACE = b"0123456789" + _WHITESPACE
+_COMMENT = re.compile(rb"#[^\r\n]*")
+_SLASH_SUFFIX = re.compile(rb"(?<=[0-9])/\S*")
+
+# More line breaks than this per announced element ("\r\n" counts two) and a file is not one
+# element per line: its line table would cost more memory than the file.
+_MAX_BREAKS_PER_ELEMENT = 2
+
+# Blocks split into more runs than this (OBJ groups interleaved with other records) are read
+# line by line.
+_MAX_RUNS = 64
+
+
+def _line_table(data: bytes) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Byte ranges ``[begin, end)`` and token counts of the non-empty lines of ``data``.
+
+    Lines and tokens are those of ``data.splitlines()`` and ``line.split()``. None when
+    ``data`` holds a control byte, which ``split`` would take as part of a token.
+    """
+    if len(data.translate(None, _CONTROL)) != len(data):
+        return None
+    a = np.frombuffer(data, dtype=np.uint8)
+    space = a <= 32
+    starts = np.flatnonzero(space[:-1] > space[1:]) + 1
+    if len(a) and not space[0]:
+        starts = np.concatenate([[0], starts])
+    breaks = np.flatnonzero((a == 10) | (a == 13) if b"\r" in data else a == 10)
+    begin = np.concatenate([[0], breaks + 1])
+    end = np.concatenate([breaks, [len(a)]])
+    ntok = np.diff(np.searchsorted(starts, end), prepend=0)
+    keep = ntok > 0
+    return begin[keep], end[keep], ntok[keep]
+
+
+def _breaks(data: bytes) -> int:
+    """Line breaks in ``data`` ("\r\n" counts two)."""
+    return data.count(b"\n") + (data.count(b"\r") if b"\r" in data else 0)
+
+
+def _runs(begin: np.ndarray, end: np.ndarray) -> list[tuple[int, int]] | None:
+    """Byte ranges covering runs of lines with nothing but line breaks between them."""
+    # two bytes apart at most: "\n", "\r\n" or "\n\n" (an empty line holds no token)
+    gap = np.flatnonzero(begin[1:] > end[:-1] + 2) + 1
+    if len(gap) >= _MAX_RUNS:
+        return None
+    first = np.concatenate([[0], gap]).tolist()
+    last = (np.append(gap, len(begin)) - 1).tolist()
+    return [(int(begin[i]), int(end[j])) for i, j in zip(first, last, strict=True)]
+
+
+def _uniform(ntok: np.ndarray, at_least: int) -> int | None:
+    """The token count shared by every line, when there is one and it is at least ``at_least``."""
+    if len(ntok) == 0 or ntok.min() != ntok.max() or ntok[0] < at_least:
+        return None
+    return int(ntok[0])
+
+
+def _float_columns(tokens: list[bytes], n: int, k: int, cols: list[int]) -> np.ndarray | None:
+    """Columns ``cols`` of ``n`` rows of ``k`` tokens, converted as :func:`_floats` does."""
+    if len(tokens) != n * k:
+        return None
+    # numpy casts bytes to float64 through Python's float(): the same numbers, the same refusals
+    picked = tokens if cols == list(range(k)) else [t for c in cols for t in tokens[c::k]]
+    try:
+        flat = np.fromiter(map(float, picked), dtype=np.float64, count=len(picked))
+    except (ValueError, OverflowError, TypeError):
+        return None
+    return flat.reshape(n, k) if picked is tokens else flat.reshape(len(cols), n).T
+
+
+def _digit_ints(block: bytes, count: int) -> np.ndarray | None:
+    """The ``count`` integers of a block of digits and whitespace, or None."""
+    if block.translate(None, _DIGITS_AND_SPACE):
+        return None
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        try:
+            vals = np.fromstring(block, dtype=np.int64, sep=" ")
+        except (ValueError, DeprecationWarning):
+            return None
+    # fromstring saturates on overflow, where _ints refuses the token
+    if vals.size != count or (vals.size and vals.max() >= 2**62):
+        return None
+    return vals
+
+
+def _counted_faces(data: bytes, begin, end, ntok, name: str) -> np.ndarray | None:
+    """Faces from OFF/PLY lines ``c i0 .. ic-1`` that all have the same ``c``, or None."""
+    t = _uniform(ntok, 4)
+    if t is None:
+        return None
+    n = len(ntok)
+    vals = _digit_ints(data[int(begin[0]) : int(end[-1])], n * t)
+    if vals is None:
+        return None
+    vals = vals.reshape(n, t)
+    if not (vals[:, 0] == t - 1).all():
+        return None
+    if t == 4:
+        return vals[:, 1:]
+    return _triangulate(np.full(n, t - 1, dtype=np.int64), vals[:, 1:].ravel(), name)
+
+
+def _read_off_fast(data: bytes, name: str) -> tuple[np.ndarray, np.ndarray] | None:
+    if b"#" in data:
+        data = _COMMENT.sub(b"", data)
+    rows = _lines(data[:4096])
+    # three lines seen: the first two (magic and counts) are complete
+    if len(rows) < 3 or not _OFF_MAGIC.match(rows[0][0].upper()):
+        return None
+    head, skip = (rows[0][1:], 1) if len(rows[0]) > 1 else (rows[1], 2)
+    try:
+        nv, nf = int(head[0]), int(head[1])
+    except (ValueError, IndexError):
+        return None
+    if nv <= 0 or nf <= 0 or _MIN_ASCII_VERTEX * nv + _MIN_ASCII_FACE * nf > len(data):
+        return None
+    if _breaks(data) > _MAX_BREAKS_PER_ELEMENT * (nv + nf) + 64:
+        return None
+    table = _line_table(data)
+    if table is None or len(table[0]) < skip + nv + nf:
+        return None
+    begin, end, ntok = table
+    v, f = slice(skip, skip + nv), slice(skip + nv, skip + nv + nf)
+    k = _uniform(ntok[v], 3)
+    if k is None:
+        return None
+    # consecutive non-empty lines: only empty ones, without tokens, lie between them
+    tokens = data[int(begin[v][0]) : int(end[v][-1])].split()
+    V = _float_columns(tokens, nv, k, [0, 1, 2])
+    if V is None:
+        return None
+    F = _counted_faces(data, begin[f], end[f], ntok[f], name)
+    return None if F is None else (V, F)
+
+
+def _read_obj_fast(data: bytes, name: str) -> tuple[np.ndarray, np.ndarray] | None:
+    if b"#" in data:
+        data = _COMMENT.sub(b"", data)
+    if _breaks(data) > len(data) // 4 + 64:
+        return None
+    table = _line_table(data)
+    if table is None:
+        return None
+    begin, end, ntok = table
+    a = np.frombuffer(data, dtype=np.uint8)
+    key = a[begin]
+    if (key <= 32).any():  # a key after leading blanks: line by line
+        return None
+    # a one-letter key is followed by a blank, a line break or the end of the file
+    after = np.minimum(begin + 1, len(a) - 1)
+    one_letter = (begin + 1 >= end) | (a[after] <= 32)
+    is_v = one_letter & (key == ord("v"))
+    is_f = one_letter & (key == ord("f"))
+    nv, nf = int(is_v.sum()), int(is_f.sum())
+    k, t = _uniform(ntok[is_v], 4), _uniform(ntok[is_f], 4)
+    if k is None or t is None:
+        return None
+    vruns, fruns = _runs(begin[is_v], end[is_v]), _runs(begin[is_f], end[is_f])
+    if vruns is None or fruns is None:
+        return None
+    tokens = [tok for b, e in vruns for tok in data[b:e].split()]
+    V = _float_columns(tokens, nv, k, [1, 2, 3])
+    if V is None:
+        return None
+    block = b"\n".join(data[b:e] for b, e in fruns)
+    if block.count(b"f") != nf:  # every "f" is a key
+        return None
+    if b"/" in block:
+        block = _SLASH_SUFFIX.sub(b"", block)
+    vals = _digit_ints(block.replace(b"f", b" "), nf * (t - 1))
+    # index 0 and relative (negative) indices are left to the line-by-line reader
+    if vals is None or vals.min() == 0:
+        return None
+    vals -= 1
+    if t == 4:
+        return V, vals.reshape(nf, 3)
+    return V, _triangulate(np.full(nf, t - 1, dtype=np.int64), vals, name)
+
+
+def _read_ply_ascii_fast(data: bytes, pos: int, elements) -> tuple[np.ndarray, np.ndarray] | None:
+    body = data[pos:]
+    total = sum(n for _, n, _ in elements)
+    if _breaks(body) > _MAX_BREAKS_PER_ELEMENT * total + 64:
+        return None
+    table = _line_table(body)
+    if table is None:
+        return None
+    begin, end, ntok = table
+    V = F = None
+    line = 0
+    for ename, n, props in elements:
+        if n == 0 or line + n > len(begin):
+            return None
+        rows, line = slice(line, line + n), line + n
+        if ename == b"vertex":
+            pnames = [p[0] for p in props]
+            if not all(c in pnames for c in (b"x", b"y", b"z")):
+                return None
+            if any(p[1] == "list" for p in props) or _uniform(ntok[rows], len(props)) is None:
+                return None
+            if ntok[rows][0] != len(props):
+                return None
+            tokens = body[int(begin[rows][0]) : int(end[rows][-1])].split()
+            cols = [pnames.index(c) for c in (b"x", b"y", b"z")]
+            V = _float_columns(tokens, n, len(props), cols)
+            if V is None:
+                return None
+        elif ename == b"face":
+            if len(props) != 1 or props[0][1] != "list":
+                return None
+            F = _counted_faces(body, begin[rows], end[rows], ntok[rows], "")
+            if F is None:
+                return None
+    return None if V is None or F is None else (V, F)
+
+
 def _read_off(data: bytes, name: str) -> tuple[np.ndarray, np.ndarray]:
     _require_text(data, name, "OFF")
+    fast = _read_off_fast(data, name)
+    if fast is not None:
+        return fast
     rows = _lines(data)
     if not rows or not _OFF_MAGIC.match(rows[0][0].upper()):
         raise MeshError(f"{name}: not an OFF file (missing 'OFF' header)")
@@ -186,6 +420,9 @@ def _read_off(data: bytes, name: str) -> tuple[np.ndarray, np.ndarray]:
 
 def _read_obj(data: bytes, name: str) -> tuple[np.ndarray, np.ndarray]:
     _require_text(data, name, "OBJ")
+    fast = _read_obj_fast(data, name)
+    if fast is not None:
+        return fast
     vtok, frows, fbase = [], [], []
     for t in _lines(data):
         key = t[0]
@@ -264,6 +501,10 @@ def _read_ply(data: bytes, name: str) -> tuple[np.ndarray, np.ndarray]:
     names = [e for e, _, _ in elements]
     if b"vertex" not in names or b"face" not in names:
         raise MeshError(f"{name}: PLY file without vertex or face element")
+    if not binary:
+        fast = _read_ply_ascii_fast(data, pos, elements)
+        if fast is not None:
+            return fast
     V = F = None
     rows = _lines(data[pos:], comment=None) if not binary else None
     line = 0

@@ -1,0 +1,181 @@
+"""The block readers of descriptors.mesh_io agree with its line-by-line readers.
+
+Each fast path may only decline a file (the line-by-line reader then reads it); whenever it
+answers, the arrays must be those of the line-by-line reader, and every file must be refused
+with the same message either way.
+"""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from descriptors import mesh_io
+from descriptors.mesh import MeshError
+from descriptors.mesh_io import read_mesh
+from experiments.fuzz_reader import mutate, seed_files
+
+SEEDS = [p for p in seed_files() if p.parent.name == "seeds"]
+FAST = ("_read_off_fast", "_read_obj_fast", "_read_ply_ascii_fast")
+
+
+def _outcome(path: Path):
+    try:
+        V, F = read_mesh(path)
+    except MeshError as exc:
+        return "error", str(exc)
+    return "mesh", (V.tobytes(), V.shape, F.tobytes(), F.shape)
+
+
+def _both(path: Path, monkeypatch) -> tuple:
+    fast = _outcome(path)
+    with monkeypatch.context() as m:
+        for fn in FAST:
+            m.setattr(mesh_io, fn, lambda *args: None)
+        slow = _outcome(path)
+    return fast, slow
+
+
+def _used_fast(path: Path, monkeypatch) -> bool:
+    calls = []
+    for fn in FAST:
+        real = getattr(mesh_io, fn)
+
+        def spy(*args, _real=real):
+            out = _real(*args)
+            calls.append(out is not None)
+            return out
+
+        monkeypatch.setattr(mesh_io, fn, spy)
+    read_mesh(path)
+    monkeypatch.undo()
+    return any(calls)
+
+
+def _write(tmp_path: Path, name: str, text: str | bytes) -> Path:
+    p = tmp_path / name
+    p.write_bytes(text.encode() if isinstance(text, str) else text)
+    return p
+
+
+TET = "0 0 0\n1 0 0\n0 1 0\n0 0 1\n"
+TF = "3 0 1 2\n3 0 3 1\n3 0 2 3\n3 1 3 2\n"
+TV = "1 0 0\n0 1 0\n0 0 1\n"
+CASES = {
+    "plain.off": "OFF\n4 4 0\n" + TET + "3 0 1 2\n3 0 3 1\n3 0 2 3\n3 1 3 2\n",
+    "inline-counts.off": "OFF 4 4 0\n" + TET + "3 0 1 2\n3 0 3 1\n3 0 2 3\n3 1 3 2\n",
+    "crlf.off": ("OFF\n4 4 0\n" + TET + "3 0 1 2\n3 0 3 1\n3 0 2 3\n3 1 3 2\n").replace(
+        "\n", "\r\n"
+    ),
+    "comments.off": "# c\nOFF\n4 4 0 # counts\n"
+    + TET.replace("\n", " # v\n", 1)
+    + "3 0 1 2\n3 0 3 1\n3 0 2 3\n3 1 3 2 # last\n",
+    "coff.off": "COFF\n4 4 0\n"
+    + "".join(r + " 255 0 0 255\n" for r in TET.splitlines())
+    + "3 0 1 2\n3 0 3 1\n3 0 2 3\n3 1 3 2\n",
+    "face-colour.off": "OFF\n4 4 0\n" + TET + "3 0 1 2 1\n3 0 3 1 1\n3 0 2 3 1\n3 1 3 2 1\n",
+    "quads.off": "OFF\n8 6 0\n"
+    + "".join(f"{x} {y} {z}\n" for x in (0, 1) for y in (0, 1) for z in (0, 1))
+    + "4 0 1 3 2\n4 4 6 7 5\n4 0 4 5 1\n4 2 3 7 6\n4 0 2 6 4\n4 1 5 7 3\n",
+    "leading-zeros.off": "OFF\n4 4 0\n" + TET + "3 00 1 2\n3 0 3 1\n3 0 2 3\n3 1 3 002\n",
+    "huge-index.off": "OFF\n4 4 0\n" + TET + "3 0 1 99999999999999999999\n" + TF[8:],
+    "big-index.off": "OFF\n4 4 0\n" + TET + "3 0 1 9223372036854775807\n" + TF[8:],
+    "float-index.off": "OFF\n4 4 0\n" + TET + "3 0 1 2.0\n3 0 3 1\n3 0 2 3\n3 1 3 2\n",
+    "glued.off": "OFF\n4 4 0\n" + TET + "3 0 1 2 3\n0 3 1\n3 0 2 3\n3 1 3 2\n",
+    "short-vertex.off": "OFF\n4 4 0\n0 0\n" + TV + TF,
+    "nan.off": "OFF\n4 4 0\nnan 0 0\n" + TV + TF,
+    "dot.off": "OFF\n4 4 0\n1.2.3 0 0\n" + TV + TF,
+    "control.off": "OFF\n4 4 0\n0\x01 0 0\n" + TV + TF,
+    "tab-sep.off": "OFF\n4\t4\t0\n" + TET.replace(" ", "\t") + "3\t" + TF[2:],
+    "vt.off": "OFF\n4 4 0\n" + TET + "\x0b3 0 1 2\n3 0 3 1\n3 0 2 3\n3 1 3 2\n\n\n",
+    "plain.obj": "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+    "slashes.obj": "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvt 0 0\nvn 0 0 1\n"
+    "f 1/1/1 3/1/1 2/1/1\nf 1//1 2//1 4//1\nf 1/1 4/1 3/1\nf 2/1/1 3/1/1 4/1/1\n",
+    "empty-first.obj": "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf /1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+    "interleaved.obj": "# x\nv 0 0 0\nvn 0 0 1\nv 1 0 0\nv 0 1 0\ng a\nv 0 0 1\n"
+    "f 1 3 2\nusemtl m\nf 1 2 4\nf 1 4 3\ns off\nf 2 3 4\n",
+    "colours.obj": "v 0 0 0 1 0 0\nv 1 0 0 1 0 0\nv 0 1 0 1 0 0\nv 0 0 1 1 0 0\n"
+    "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+    "negative.obj": "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf -4 -2 -3\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+    "zero.obj": "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 0 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+    "lone-v.obj": "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+    "f-in-token.obj": "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2f\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+    "indented.obj": "v 0 0 0\n v 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+    "quads.obj": "".join(f"v {x} {y} {z}\n" for x in (0, 1) for y in (0, 1) for z in (0, 1))
+    + "f 1 2 4 3\nf 5 7 8 6\nf 1 5 6 2\nf 3 4 8 7\nf 1 3 7 5\nf 2 6 8 4\n",
+    "mixed.obj": "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2 4\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+    "ascii.ply": "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+    "property float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n"
+    + TET
+    + "3 0 1 2\n3 0 3 1\n3 0 2 3\n3 1 3 2\n",
+    "ascii-extra.ply": "ply\nformat ascii 1.0\nelement vertex 4\nproperty float y\n"
+    "property float x\nproperty float z\nproperty uchar red\nelement face 4\n"
+    "property list uchar int vertex_indices\n"
+    "element edge 1\nproperty int a\nproperty int b\nend_header\n"
+    + "".join(r + " 7\n" for r in TET.splitlines())
+    + "3 0 1 2\n3 0 3 1\n3 0 2 3\n3 1 3 2\n0 1\n",
+    "ascii-short.ply": "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n"
+    "property float y\nproperty float z\nelement face 4\n"
+    "property list uchar int vertex_indices\nend_header\n"
+    + TET
+    + "3 0 1 2\n3 0 3 1\n3 0 2\n3 1 3 2 0\n",
+}
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_crafted_files_agree(tmp_path, monkeypatch, name):
+    fast, slow = _both(_write(tmp_path, name, CASES[name]), monkeypatch)
+    assert fast == slow
+
+
+@pytest.mark.parametrize(
+    "name", ["plain.off", "crlf.off", "coff.off", "plain.obj", "slashes.obj", "ascii.ply"]
+)
+def test_common_layouts_take_the_fast_path(tmp_path, monkeypatch, name):
+    assert _used_fast(_write(tmp_path, name, CASES[name]), monkeypatch)
+
+
+@pytest.mark.parametrize("seed", SEEDS, ids=lambda p: p.name)
+def test_seeds_agree(seed, monkeypatch):
+    fast, slow = _both(seed, monkeypatch)
+    assert fast == slow and fast[0] == "mesh"
+
+
+def test_mutated_seeds_agree(tmp_path, monkeypatch):
+    """The fuzzer's mutations of the text seeds: same mesh or same message, either way."""
+    rnd = random.Random(20261215)
+    text = [p for p in SEEDS if p.suffix in (".off", ".obj") or "ascii" in p.name]
+    for i in range(600):
+        src = rnd.choice(text)
+        other = rnd.choice(text).read_bytes()
+        ops = [
+            (rnd.randrange(9), rnd.random(), rnd.random(), rnd.randrange(64))
+            for _ in range(rnd.randint(1, 3))
+        ]
+        p = tmp_path / f"m{i}{src.suffix}"
+        p.write_bytes(mutate(src.read_bytes(), other, ops))
+        fast, slow = _both(p, monkeypatch)
+        assert fast == slow, (src.name, ops)
+
+
+def test_large_mesh_round_trip(tmp_path, monkeypatch):
+    """A 20k-vertex sphere written as OFF and OBJ with 17 significant digits reads back exactly."""
+    from experiments.bench.meshes import fibonacci_sphere
+
+    V, F = fibonacci_sphere(20000)
+    rows = "\n".join(" ".join(repr(float(x)) for x in r) for r in V)
+    off = _write(tmp_path, "s.off", f"OFF\n{len(V)} {len(F)} 0\n{rows}\n")
+    with open(off, "a") as fh:
+        np.savetxt(fh, np.column_stack([np.full(len(F), 3), F]), fmt="%d")
+    obj = _write(tmp_path, "s.obj", "\n".join("v " + ln for ln in rows.splitlines()) + "\n")
+    with open(obj, "a") as fh:
+        np.savetxt(fh, F + 1, fmt="f %d %d %d")
+    for p in (off, obj):
+        assert _used_fast(p, monkeypatch)
+        V2, F2 = read_mesh(p)
+        assert np.array_equal(V2, V) and np.array_equal(F2, F)
+        fast, slow = _both(p, monkeypatch)
+        assert fast == slow
