@@ -23,7 +23,7 @@ import scipy.sparse as sp
 
 from .bundle import edge_signs, vertex_signs
 from .mesh import face_areas_from_lengths
-from .topology import EdgeTopology, boundary_loops, edge_topology
+from .topology import EdgeTopology, boundary_loops, edge_topology, stable_order
 
 ORDERS = (1, 2, 3)
 
@@ -284,6 +284,13 @@ def discretize(
     K, M = local_matrices(L, order)
     dofs, n_dofs = dof_map(F, topo, order)
     m, nl = dofs.shape
+    if (
+        order == 1
+        and (topo.edges[:, 0] < topo.edges[:, 1]).all()
+        and topo.edge_face_count.max() <= 2
+    ):
+        pattern = _p1_pattern(F, K, M, topo, n_dofs)
+        return Discretization(F=F, L=L, order=order, topo=topo, dofs=dofs, n_dofs=n_dofs, **pattern)
     rows = np.broadcast_to(dofs[:, :, None], (m, nl, nl)).ravel()
     cols = np.broadcast_to(dofs[:, None, :], (m, nl, nl)).ravel()
     key = cols * n_dofs + rows  # column-major order for CSC
@@ -312,3 +319,76 @@ def discretize(
         rep_p=(rep // nl) % nl,
         rep_q=rep % nl,
     )
+
+
+def _p1_pattern(F: np.ndarray, K: np.ndarray, M: np.ndarray, topo: EdgeTopology, n: int) -> dict:
+    """The P1 CSC pattern, trivial values and representatives, read off the edges.
+
+    The nonzeros of a P1 matrix are the diagonal and both directions of every edge, so the
+    pattern needs no sort of the ``9 m`` local entries. Values are summed over faces in
+    increasing face order and the representative is the entry of the lowest face, as in the
+    general assembly, to the last bit (an edge has at most two faces here).
+    """
+    m = len(F)
+    ne = len(topo.edges)
+    lo, hi = topo.edges[:, 0], topo.edges[:, 1]
+    # local nodes (p, q) of the edge opposite corner k, ordered as (lower, higher) vertex id
+    p, q = np.array([1, 2, 0]), np.array([2, 0, 1])
+    lo_at_p = F[:, p] < F[:, q]
+    pl = np.where(lo_at_p, p, q)
+    ph = np.where(lo_at_p, q, p)
+    fe = topo.face_edges.ravel()
+    base = 9 * np.arange(m)[:, None]
+    up, low = (base + 3 * pl + ph).ravel(), (base + 3 * ph + pl).ravel()
+    Kf, Mf = K.reshape(-1), M.reshape(-1)
+    up_k, up_m, low_k, low_m = Kf[up], Mf[up], Kf[low], Mf[low]
+    dk, dm = K.reshape(m, 9)[:, [0, 4, 8]].ravel(), M.reshape(m, 9)[:, [0, 4, 8]].ravel()
+
+    # column j holds rows [lower neighbours], j, [higher neighbours], ascending
+    n_low = np.bincount(hi, minlength=n)
+    n_up = np.bincount(lo, minlength=n)
+    indptr = np.concatenate([[0], np.cumsum(n_low + 1 + n_up)])
+    dpos = indptr[:-1] + n_low
+    e = np.arange(ne)
+    # entry (hi, lo) sits in column lo: edges are sorted by (lo, hi), so rank = e − first of lo
+    pos_hl = dpos[lo] + 1 + (e - (np.cumsum(n_up) - n_up)[lo])
+    # entry (lo, hi) sits in column hi, ranked by lo among the edges ending at hi
+    by_hi = stable_order(hi)
+    rank = np.empty(ne, dtype=np.int64)
+    rank[by_hi] = np.arange(ne) - (np.cumsum(n_low) - n_low)[hi[by_hi]]
+    pos_lh = indptr[hi] + rank
+    nnz = int(indptr[-1])
+    indices = np.empty(nnz, dtype=np.int32)
+    indices[dpos] = np.arange(n)
+    indices[pos_lh] = lo
+    indices[pos_hl] = hi
+    stiffness, mass = np.empty(nnz), np.empty(nnz)
+    # np.add.reduceat sums a long run pairwise: the diagonal is summed the same way as before
+    by_vertex = stable_order(F.ravel())
+    starts = np.concatenate([[0], np.cumsum(np.bincount(F.ravel(), minlength=n))[:-1]])
+    stiffness[dpos] = np.add.reduceat(dk[by_vertex], starts)
+    mass[dpos] = np.add.reduceat(dm[by_vertex], starts)
+    stiffness[pos_lh] = np.bincount(fe, weights=up_k, minlength=ne)
+    mass[pos_lh] = np.bincount(fe, weights=up_m, minlength=ne)
+    stiffness[pos_hl] = np.bincount(fe, weights=low_k, minlength=ne)
+    mass[pos_hl] = np.bincount(fe, weights=low_m, minlength=ne)
+
+    rep_face = np.empty(nnz, dtype=np.int64)
+    rep_p = np.empty(nnz, dtype=np.int64)
+    rep_q = np.empty(nnz, dtype=np.int64)
+    first_corner = by_vertex[starts]
+    rep_face[dpos], rep_p[dpos] = first_corner // 3, first_corner % 3
+    rep_q[dpos] = rep_p[dpos]
+    f0, k0 = topo.edge_faces[:, 0], topo.edge_corners[:, 0]
+    rep_face[pos_lh] = rep_face[pos_hl] = f0
+    rep_p[pos_lh] = rep_q[pos_hl] = pl[f0, k0]
+    rep_q[pos_lh] = rep_p[pos_hl] = ph[f0, k0]
+    return {
+        "indptr": indptr.astype(np.int32),
+        "indices": indices,
+        "stiffness": stiffness,
+        "mass": mass,
+        "rep_face": rep_face,
+        "rep_p": rep_p,
+        "rep_q": rep_q,
+    }

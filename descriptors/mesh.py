@@ -71,7 +71,9 @@ def validate_mesh(
     F: np.ndarray,
     lengths: np.ndarray | None = None,
     largest_component: bool = False,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    *,
+    return_topology: bool = False,
+) -> tuple:
     """Check a mesh and bring it into the form the rest of the package expects.
 
     Unreferenced vertices are dropped (with a log line); with ``largest_component`` all but the
@@ -88,11 +90,17 @@ def validate_mesh(
         from ``V`` (abstract periodic triangulations).
     largest_component : bool
         Keep only the largest connected component instead of refusing several.
+    return_topology : bool
+        Also return the edge topology built for the checks, and the edge lengths even when
+        they come from ``V``, for callers that go on to use both.
 
     Returns
     -------
     V, F, lengths
         Cleaned arrays (``lengths`` stays ``None`` when not given).
+    V, F, L, topo
+        With ``return_topology``: ``L`` the edge lengths used, ``topo`` the
+        :class:`~descriptors.topology.EdgeTopology` of ``F``.
 
     Raises
     ------
@@ -127,12 +135,19 @@ def validate_mesh(
     if rep.size:
         raise MeshError(f"face {int(rep[0])} repeats a vertex {F[rep[0]].tolist()}")
     srt = np.sort(F, axis=1)
-    # lexsort + neighbour comparison: several times faster than np.unique(axis=0)
-    order = np.lexsort((srt[:, 2], srt[:, 1], srt[:, 0]))
-    same = np.flatnonzero((srt[order[1:]] == srt[order[:-1]]).all(axis=1))
-    if same.size:
-        f = int(min(order[same[0]], order[same[0] + 1]))
-        raise MeshError(f"face {f} {F[f].tolist()} appears more than once (duplicate faces)")
+    nv = len(V)
+    if nv**3 < 2**62:
+        # one integer per vertex triple: a plain sort finds repeats several times faster
+        key = np.sort((srt[:, 0] * nv + srt[:, 1]) * nv + srt[:, 2])
+        repeated = bool((key[1:] == key[:-1]).any())
+    else:
+        repeated = True
+    if repeated:
+        order = np.lexsort((srt[:, 2], srt[:, 1], srt[:, 0]))
+        same = np.flatnonzero((srt[order[1:]] == srt[order[:-1]]).all(axis=1))
+        if same.size:
+            f = int(min(order[same[0]], order[same[0] + 1]))
+            raise MeshError(f"face {f} {F[f].tolist()} appears more than once (duplicate faces)")
 
     used = np.zeros(len(V), dtype=bool)
     used[F.ravel()] = True
@@ -204,11 +219,16 @@ def validate_mesh(
             angle[f],
             f,
         )
+    if return_topology:
+        return V, F, L, topo
     return V, F, (None if lengths is None else L)
 
 
 def face_components(F: np.ndarray, n_vertices: int) -> tuple[int, np.ndarray]:
     """Connected components of faces (sharing a vertex counts as connected).
+
+    Components are numbered in the order of their first face; an unreferenced vertex counts
+    as a component of its own.
 
     Returns
     -------
@@ -216,11 +236,19 @@ def face_components(F: np.ndarray, n_vertices: int) -> tuple[int, np.ndarray]:
     labels : (m,) int array
         Component label of each face.
     """
-    m = len(F)
-    rows = np.repeat(np.arange(m), 3)
-    G = sp.coo_matrix((np.ones(3 * m), (rows, F.ravel())), shape=(m, n_vertices)).tocsr()
-    n, labels = connected_components(sp.bmat([[None, G], [G.T, None]]), directed=False)
-    return n, labels[:m]
+    # faces sharing a vertex are joined through their edges: components of the vertex graph
+    G = sp.csr_matrix(
+        (np.ones(F.size, dtype=bool), (F.ravel(), F[:, [1, 2, 0]].ravel())),
+        shape=(n_vertices, n_vertices),
+    )
+    _, vlabels = connected_components(G, directed=False)
+    labels = vlabels[F[:, 0]]
+    found, first = np.unique(labels, return_index=True)
+    rank = np.empty(int(vlabels.max()) + 1, dtype=np.int64)
+    rank[found[np.argsort(first)]] = np.arange(len(found))
+    used = np.zeros(n_vertices, dtype=bool)
+    used[F.ravel()] = True
+    return len(found) + int(n_vertices - used.sum()), rank[labels]
 
 
 def nonmanifold_vertices(F: np.ndarray, topo: EdgeTopology) -> np.ndarray:
@@ -231,20 +259,23 @@ def nonmanifold_vertices(F: np.ndarray, topo: EdgeTopology) -> np.ndarray:
     """
     m = len(F)
     interior = np.flatnonzero(topo.edge_face_count == 2)
-    f0, f1 = topo.edge_faces[interior, 0], topo.edge_faces[interior, 1]
-    rows, cols = [], []
-    for end in (0, 1):
-        v = topo.edges[interior, end]
-        c0 = 3 * f0 + np.argmax(F[f0] == v[:, None], axis=1)
-        c1 = 3 * f1 + np.argmax(F[f1] == v[:, None], axis=1)
-        rows.append(c0)
-        cols.append(c1)
-    rows, cols = np.concatenate(rows), np.concatenate(cols)
-    G = sp.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(3 * m, 3 * m))
-    _, labels = connected_components(G, directed=False)
-    corner_vertex = F.ravel()
-    pairs = np.unique(corner_vertex * np.int64(3 * m) + labels)  # (vertex, fan) keys
-    fans = np.bincount(pairs // (3 * m), minlength=F.max() + 1)
+    lo = topo.edges[interior, 0]
+    ends = []
+    for side in (0, 1):
+        f = topo.edge_faces[interior, side]
+        c = topo.edge_corners[interior, side]
+        # the edge's ends are the two corners after the one opposite it
+        a, b = (c + 1) % 3, (c + 2) % 3
+        lo_at_a = F[f, a] == lo
+        ends.append((3 * f + np.where(lo_at_a, a, b), 3 * f + np.where(lo_at_a, b, a)))
+    rows = np.concatenate(ends[0])
+    cols = np.concatenate(ends[1])
+    G = sp.coo_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(3 * m, 3 * m))
+    ncomp, labels = connected_components(G, directed=False)
+    # corner groups never mix vertices: count the groups of each vertex
+    group_vertex = np.empty(ncomp, dtype=np.int64)
+    group_vertex[labels] = F.ravel()
+    fans = np.bincount(group_vertex, minlength=F.max() + 1)
     return np.flatnonzero(fans > 1)
 
 
@@ -279,7 +310,12 @@ def face_areas_from_lengths(L: np.ndarray) -> np.ndarray:
     return 0.25 * np.sqrt(np.maximum(q, 0.0))
 
 
-def mesh_info(F: np.ndarray, L: np.ndarray, topo: EdgeTopology | None = None) -> MeshInfo:
+def mesh_info(
+    F: np.ndarray,
+    L: np.ndarray,
+    topo: EdgeTopology | None = None,
+    components: int | None = None,
+) -> MeshInfo:
     """Counts and topological invariants of a validated mesh.
 
     Parameters
@@ -290,11 +326,13 @@ def mesh_info(F: np.ndarray, L: np.ndarray, topo: EdgeTopology | None = None) ->
         Edge lengths (from :func:`edge_lengths` or intrinsic).
     topo : EdgeTopology, optional
         Edges of ``F``, when already computed.
+    components : int, optional
+        Number of connected components, when already known (1 after :func:`validate_mesh`).
     """
     if topo is None:
         topo = edge_topology(F)
     nv = int(F.max()) + 1
-    ncomp, _ = face_components(F, nv)
+    ncomp = face_components(F, nv)[0] if components is None else components
     loops = boundary_loops(topo, nv)
     n_loops = int(loops.max()) + 1 if loops.size and loops.max() >= 0 else 0
     chi = nv - len(topo.edges) + len(F)

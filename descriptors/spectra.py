@@ -16,10 +16,10 @@ import numpy as np
 
 from .eigen import DENSE_LIMIT, EigenResult, eigensolve
 from .fem import Discretization, discretize
-from .mesh import MeshInfo, edge_lengths, mesh_info, validate_mesh
+from .mesh import MeshInfo, mesh_info, validate_mesh
 from .mesh_io import read_mesh
 from .resources import check_memory
-from .topology import Generators, all_chis, edge_topology, parse_chi, transition_set, tree_cotree
+from .topology import Generators, all_chis, parse_chi, transition_set, tree_cotree
 
 log = logging.getLogger(__name__)
 
@@ -208,11 +208,11 @@ def prepare(
     -------
     BundleProblem
     """
-    V, F, L = validate_mesh(V, F, lengths=lengths, largest_component=largest_component)
-    if L is None:
-        L = edge_lengths(V, F)
-    topo = edge_topology(F)
-    info = mesh_info(F, L, topo)
+    V, F, L, topo = validate_mesh(
+        V, F, lengths=lengths, largest_component=largest_component, return_topology=True
+    )
+    # validation refuses or drops all but one component
+    info = mesh_info(F, L, topo, components=1)
     gens = tree_cotree(F, L, topo, method=generators, root=root)
     disc = discretize(F, L, order, topo)
     bcs = parse_boundary_condition(bc, info.boundary_loops)

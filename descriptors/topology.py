@@ -59,6 +59,21 @@ class EdgeTopology:
         return self.edge_face_count == 1
 
 
+def stable_order(keys: np.ndarray) -> np.ndarray:
+    """``np.argsort(keys, kind="stable")`` for non-negative int64 keys, several times faster.
+
+    Each key is widened by its position so that all are distinct, and the plain sort of those
+    (vectorized in numpy) already orders equal keys by position; keys too large to widen
+    without overflow take the stable argsort.
+    """
+    n = len(keys)
+    if n == 0 or int(keys.max()) >= np.iinfo(np.int64).max // n - 1:
+        return np.argsort(keys, kind="stable")
+    wide = keys * n + np.arange(n)
+    wide.sort()
+    return wide % n
+
+
 def edge_topology(F: np.ndarray) -> EdgeTopology:
     """Undirected edges of ``F`` with face and corner incidences (vectorized).
 
@@ -74,14 +89,21 @@ def edge_topology(F: np.ndarray) -> EdgeTopology:
     m = len(F)
     a = F[:, [1, 2, 0]].ravel()
     b = F[:, [2, 0, 1]].ravel()
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
     n = int(F.max()) + 1
-    keys = lo * n + hi
-    uniq, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
+    keys = np.minimum(a, b) * n + np.maximum(a, b)
+    # corners of an edge in increasing order: the first is that of the lowest face
+    order = stable_order(keys)
+    skey = keys[order]
+    new = np.empty(len(skey), dtype=bool)
+    new[:1] = True
+    np.not_equal(skey[1:], skey[:-1], out=new[1:])
+    starts = np.flatnonzero(new)
+    uniq = skey[starts]
+    counts = np.diff(np.append(starts, len(skey)))
+    inverse = np.empty(len(skey), dtype=np.int64)
+    inverse[order] = np.cumsum(new) - 1
     edges = np.column_stack([uniq // n, uniq % n])
     face_edges = inverse.reshape(m, 3)
-    order = np.argsort(inverse, kind="stable")
-    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
     first = order[starts]
     second = np.where(counts >= 2, order[np.minimum(starts + 1, len(order) - 1)], -1)
     edge_faces = np.column_stack([first // 3, np.where(second >= 0, second // 3, -1)])
@@ -137,11 +159,10 @@ def orientation(F: np.ndarray, topo: EdgeTopology) -> tuple[bool, np.ndarray | N
     _, lab = connected_components(G, directed=False)
     if np.any(lab[:m] == lab[m:]):
         return False, None
-    # within each component, faces on the sheet of the component's first face keep their winding
-    _, comp = connected_components(
-        sp.coo_matrix((np.ones(len(e)), (f0, f1)), shape=(m, m)), directed=False
-    )
-    first_face = np.full(comp.max() + 1, m)
+    # a component of an orientable surface is two sheets of the cover: the lower sheet label
+    # names it; faces on the sheet of the component's first face keep their winding
+    comp = np.minimum(lab[:m], lab[m:])
+    first_face = np.full(2 * m, m)
     np.minimum.at(first_face, comp, np.arange(m))
     ref = lab[first_face[comp]]
     return True, lab[:m] != ref
@@ -205,6 +226,10 @@ def _dedupe_pairs(u: np.ndarray, w: np.ndarray, weight: np.ndarray, n: int):
     """Keep one edge (smallest weight) per unordered node pair: sparse builders sum duplicates."""
     lo, hi = np.minimum(u, w), np.maximum(u, w)
     key = lo * n + hi
+    order = stable_order(key)
+    skey = key[order]
+    if not (skey[1:] == skey[:-1]).any():
+        return order, skey
     order = np.lexsort((weight, key))
     _, first = np.unique(key[order], return_index=True)
     keep = order[first]
