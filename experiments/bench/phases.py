@@ -1,0 +1,143 @@
+"""Reading and :func:`descriptors.spectra.prepare`, phase by phase, next to LaPy's OFF reader.
+
+Run ``python -m experiments.bench.phases [--reps 3] [--out DIR] [--json PATH]``. The meshes are
+the 100k-vertex Fibonacci sphere and the 89k-vertex genus-2 surface (``eight.off`` from the
+shared meshes upsampled twice; the synthetic genus-2 surface when that file is absent), each
+written once as OFF and OBJ by libigl. Every phase runs ``--reps`` times in this process and
+the median is reported; set ``OPENBLAS_NUM_THREADS=1`` for numbers comparable with the
+benchmark (the driver in :mod:`experiments.bench.run` does).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from experiments.bench.meshes import fibonacci_sphere, synthetic
+
+
+def _shared_meshes() -> Path | None:
+    """The shared mesh folder (``shared/data/meshes`` next to a parent of this checkout)."""
+    for parent in Path(__file__).resolve().parents:
+        if (parent / "shared" / "data" / "meshes").is_dir():
+            return parent / "shared" / "data" / "meshes"
+    return None
+
+
+def _genus2() -> tuple[np.ndarray, np.ndarray]:
+    import igl
+
+    shared = _shared_meshes()
+    eight = shared / "eight.off" if shared else None
+    if eight is None or not eight.exists():
+        return synthetic("genus2", 89000)
+    V, F = igl.read_triangle_mesh(str(eight))
+    return igl.upsample(V, F, 2)
+
+
+def write_meshes(folder: Path) -> dict[str, dict[str, Path]]:
+    """The benchmark meshes as OFF and OBJ files in ``folder`` (written once, then reused)."""
+    import igl
+
+    folder.mkdir(parents=True, exist_ok=True)
+    out = {}
+    for name, make in (("sphere_100k", lambda: fibonacci_sphere(100000)), ("genus2_89k", _genus2)):
+        paths = {ext: folder / f"{name}.{ext}" for ext in ("off", "obj")}
+        if not all(p.exists() for p in paths.values()):
+            V, F = make()
+            for p in paths.values():
+                igl.write_triangle_mesh(str(p), np.asarray(V, np.float64), np.asarray(F, np.int64))
+        out[name] = paths
+    return out
+
+
+# CPU seconds of each run, next to the wall-clock ones: on shared cores the wall clock also
+# counts time spent waiting for a core.
+CPU: dict[str, float] = {}
+
+
+def _median_time(fn, reps: int, label: str = "") -> tuple[float, object]:
+    times, cpu, result = [], [], None
+    for _ in range(reps):
+        t0, c0 = time.perf_counter(), time.process_time()
+        result = fn()
+        times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    if label:
+        CPU[label] = float(np.median(cpu))
+    return float(np.median(times)), result
+
+
+def read_phases(paths: dict[str, Path], reps: int) -> dict[str, float]:
+    """Seconds to read the OFF and OBJ files, to load (read and validate) the OFF, and LaPy's
+    ``TriaMesh.read_off`` on the same OFF."""
+    from lapy import TriaMesh
+
+    from descriptors.mesh_io import read_mesh
+    from descriptors.spectra import load_mesh
+
+    out = {}
+    out["read_off"], _ = _median_time(lambda: read_mesh(paths["off"]), reps, "read_off")
+    out["read_obj"], _ = _median_time(lambda: read_mesh(paths["obj"]), reps, "read_obj")
+    out["load_mesh_off"], _ = _median_time(lambda: load_mesh(paths["off"]), reps, "load_mesh_off")
+    out["lapy_read_off"], _ = _median_time(
+        lambda: TriaMesh.read_off(str(paths["off"])), reps, "lapy_read_off"
+    )
+    return out
+
+
+def prepare_phases(V: np.ndarray, F: np.ndarray, reps: int, order: int = 1) -> dict[str, float]:
+    """Seconds of each step of :func:`descriptors.spectra.prepare`, in its order, and in total."""
+    from descriptors.fem import discretize
+    from descriptors.mesh import mesh_info, validate_mesh
+    from descriptors.spectra import prepare
+    from descriptors.topology import tree_cotree
+
+    out = {}
+    out["validate_mesh"], (V, F, L, topo) = _median_time(
+        lambda: validate_mesh(V, F, return_topology=True), reps, "validate_mesh"
+    )
+    out["mesh_info"], _ = _median_time(
+        lambda: mesh_info(F, L, topo, components=1), reps, "mesh_info"
+    )
+    out["tree_cotree"], _ = _median_time(lambda: tree_cotree(F, L, topo), reps, "tree_cotree")
+    out["discretize"], _ = _median_time(lambda: discretize(F, L, order, topo), reps, "discretize")
+    out["prepare"], _ = _median_time(lambda: prepare(V, F, order), reps, "prepare")
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m experiments.bench.phases", description=__doc__)
+    ap.add_argument("--reps", type=int, default=3, help="runs per phase (median reported)")
+    ap.add_argument("--out", type=Path, default=None, help="folder for the mesh files")
+    ap.add_argument("--json", type=Path, default=None, help="write the timings here")
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.ERROR)
+    folder = args.out or Path(tempfile.gettempdir()) / "bundledna-phases"
+
+    from descriptors.mesh_io import read_mesh
+
+    results = {}
+    for name, paths in write_meshes(folder).items():
+        res = read_phases(paths, args.reps)
+        V, F = read_mesh(paths["off"])
+        res.update(prepare_phases(V, F, args.reps))
+        results[name] = {"vertices": len(V), "wall": res, "cpu": dict(CPU)}
+        print(f"{name} ({len(V)} vertices), median of {args.reps}, s:", file=sys.stderr)
+        print(f"  {'phase':<14} {'wall':>7} {'cpu':>7}", file=sys.stderr)
+        for k, v in res.items():
+            print(f"  {k:<14} {v:7.3f} {CPU[k]:7.3f}", file=sys.stderr)
+    if args.json:
+        args.json.write_text(json.dumps(results, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
