@@ -419,6 +419,7 @@ def fig9_boundary(
                     F=problem.F,
                     values=vals,
                     diverging=True,
+                    colorbar_label="f",
                     curves=rim,
                     curve_colors="black",
                     view=(-40, -60),

@@ -61,7 +61,10 @@ def hks_figure(
         for ti, t in enumerate(times):
             if bi == 0:
                 kw = dict(
-                    values=logH[0, :, ti], cmap="inferno", title=f"log HKS trivial  t={t:.3g}"
+                    values=logH[0, :, ti],
+                    cmap="inferno",
+                    colorbar_label="log HKS",
+                    title=f"log HKS trivial  t={t:.3g}",
                 )
             else:
                 kw = dict(
@@ -69,6 +72,7 @@ def hks_figure(
                     vmin=0.0,
                     vmax=1.0,
                     cmap="inferno",
+                    colorbar_label="HKS ratio",
                     title=f"HKS {s.chi} / trivial  t={t:.3g}",
                 )
             panels.append(dict(V=V, F=F, view=view, up=up, **kw))

@@ -1,14 +1,27 @@
 """Off-screen PNG rendering of scalar fields and curves on triangle meshes (matplotlib Agg).
 
 matplotlib was chosen because it installs from PyPI wheels and renders with no display and no
-system OpenGL libraries (pyvista/vtk need Mesa EGL from the system, FACTS.md). Faces are drawn
-as one ``Poly3DCollection`` sorted back to front by matplotlib (painter's algorithm), coloured
-per face and shaded by the face normal so the shape reads. Measured: about 0.2 s for 20k faces.
+system OpenGL libraries (pyvista/vtk need Mesa EGL from the system, FACTS.md).
 
-Limitations: there is no depth buffer. Curves and contour lines are drawn on top of the surface;
-segments on faces turned away from the viewer are dropped (``hide_back``), but a segment on a
-front-facing part hidden behind another part of the surface is still drawn. Painter's sorting
-of faces can mis-order a few faces where the surface folds tightly.
+Depth handling
+--------------
+The scene is projected orthographically into view space here, not by ``mplot3d``, so the
+order of drawing is ours:
+
+- Surfaces: painter's algorithm. Faces are sorted by the view-space depth of their centroids
+  and drawn back to front as one 2-D ``PolyCollection``; a face closer to the camera always
+  paints over the faces behind it. Each face is stroked in its own colour so that antialiasing
+  leaves no background-coloured seams between neighbours.
+- Curves and iso-lines: a z-buffer. The faces are rasterized into a depth image (one depth per
+  pixel, the nearest surface), every curve segment is cut into pieces a few pixels long, and a
+  piece is drawn only if its midpoint is not behind the z-buffer (with a tolerance of one
+  pixel's depth range, so a curve lying on the visible surface is never dropped).
+
+Painter's sorting by centroid can still mis-order two faces that overlap on screen with
+interleaved depths (possible only where the surface folds within a face's width); curves are
+exact up to the z-buffer's pixel size. Measured: about 0.3 s for the 20k-face kitten.
+
+Scalar fields get a colour bar (``colorbar=True``, the default).
 """
 
 from __future__ import annotations
@@ -22,17 +35,43 @@ matplotlib.use("Agg")  # no display: must precede pyplot
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib import colormaps  # noqa: E402
+from matplotlib.cm import ScalarMappable  # noqa: E402
+from matplotlib.collections import LineCollection, PolyCollection  # noqa: E402
 from matplotlib.colors import Normalize  # noqa: E402
-from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection  # noqa: E402
-from scipy.spatial import cKDTree  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
+from scipy.ndimage import maximum_filter  # noqa: E402
 
-__all__ = ["render_scalar", "render_panels", "level_set_segments", "view_direction"]
+__all__ = [
+    "render_scalar",
+    "render_panels",
+    "level_set_segments",
+    "view_direction",
+    "view_frame",
+    "zbuffer",
+    "visible_pieces",
+]
+
+# Fraction of a panel's width kept for the colour bar (bar, ticks and label).
+_CBAR_FRACTION = 0.2
 
 
 def view_direction(view: tuple[float, float]) -> np.ndarray:
     """Unit vector from the scene towards the camera for matplotlib's ``(elev, azim)``."""
     e, a = np.radians(view[0]), np.radians(view[1])
     return np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+
+
+def view_frame(view: tuple[float, float]) -> np.ndarray:
+    """Rows: screen right, screen up, and towards the camera, for ``(elev, azim)`` in degrees.
+
+    The convention is matplotlib's ``view_init``: ``azim = 0, elev = 0`` looks along −x with
+    +y to the right and +z up.
+    """
+    a = np.radians(view[1])
+    eye = view_direction(view)
+    right = np.array([-np.sin(a), np.cos(a), 0.0])
+    up = np.cross(eye, right)
+    return np.stack([right, up, eye])
 
 
 def _up_rotation(up: str) -> np.ndarray:
@@ -101,32 +140,165 @@ def level_set_segments(
     return np.take_along_axis(pts[faces], which[:, :, None], axis=1)
 
 
-def _normals(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unit face normals and area-weighted vertex normals, flipped outward if the mesh is
-    consistently oriented inward (negative signed volume)."""
-    P = V[F]
+def _face_normals(P: np.ndarray) -> np.ndarray:
+    """Unit normals of the triangles ``P`` (m, 3, 3); zero for degenerate ones."""
     fn = np.cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0])
-    if np.einsum("ij,ij->", P[:, 0], fn) < 0:  # 6 × signed volume
-        fn = -fn
-    vn = np.zeros_like(V)
-    for c in range(3):
-        np.add.at(vn, F[:, c], fn)
-    unit = fn / np.maximum(np.linalg.norm(fn, axis=1, keepdims=True), 1e-300)
-    vn /= np.maximum(np.linalg.norm(vn, axis=1, keepdims=True), 1e-300)
-    return unit, vn
+    return fn / np.maximum(np.linalg.norm(fn, axis=1, keepdims=True), 1e-300)
 
 
-def _visible_segments(
-    segs: np.ndarray, tree: cKDTree, vn: np.ndarray, eye: np.ndarray, offset: float
+def zbuffer(
+    T: np.ndarray, depth: np.ndarray, origin: np.ndarray, pixel: float, shape: tuple[int, int]
 ) -> np.ndarray:
-    """Lift segments off the surface along the nearest vertex normal; drop back-facing ones."""
+    """Depth image of projected triangles: the smallest depth covering each pixel centre.
+
+    The rasterization is vectorized over triangles of similar size: a triangle whose bounding
+    box spans at most ``s`` pixels is tested at the ``s × s`` pixel centres of its box, for
+    ``s`` = 1, 2, 4, … in turn.
+
+    Parameters
+    ----------
+    T : (m, 3, 2) array
+        Screen coordinates of the triangle corners.
+    depth : (m, 3) array
+        Depth of each corner (larger is farther from the camera).
+    origin : (2,) array
+        Screen coordinates of the lower-left corner of pixel (0, 0).
+    pixel : float
+        Pixel size in screen units.
+    shape : (rows, cols)
+        Image size; row ``i`` spans screen y in ``origin[1] + [i, i + 1] * pixel``.
+
+    Returns
+    -------
+    (rows, cols) float array, ``inf`` where no triangle covers the pixel centre.
+    """
+    rows, cols = shape
+    z = np.full(rows * cols, np.inf)
+    Q = (np.asarray(T, dtype=np.float64) - origin) / pixel - 0.5  # pixel centres at integers
+    lo = np.floor(Q.min(axis=1)).astype(np.int64) + 1
+    hi = np.floor(Q.max(axis=1)).astype(np.int64)
+    span = np.maximum(hi - lo + 1, 0).max(axis=1)
+    x0, y0 = Q[:, 0, 0], Q[:, 0, 1]
+    e1, e2 = Q[:, 1] - Q[:, 0], Q[:, 2] - Q[:, 0]
+    det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    ok = (np.abs(det) > 1e-12) & (span > 0)
+    s = 1
+    while True:
+        sel = np.flatnonzero(ok & (span <= s) & (span > s // 2))
+        # bounded chunks: every triangle of the chunk is tested at s*s candidate pixels
+        step = max(1, 4_000_000 // (s * s))
+        for c0 in range(0, len(sel), step):
+            idx = sel[c0 : c0 + step]
+            oy, ox = np.divmod(np.arange(s * s), s)
+            px = lo[idx, 0, None] + ox[None, :]
+            py = lo[idx, 1, None] + oy[None, :]
+            dx, dy = px - x0[idx, None], py - y0[idx, None]
+            inv = 1.0 / det[idx, None]
+            b1 = (dx * e2[idx, 1, None] - dy * e2[idx, 0, None]) * inv
+            b2 = (e1[idx, 0, None] * dy - e1[idx, 1, None] * dx) * inv
+            b0 = 1.0 - b1 - b2
+            tol = -1e-9
+            inside = (b0 >= tol) & (b1 >= tol) & (b2 >= tol)
+            inside &= (px >= 0) & (px < cols) & (py >= 0) & (py < rows)
+            d = depth[idx]
+            zz = b0 * d[:, 0, None] + b1 * d[:, 1, None] + b2 * d[:, 2, None]
+            np.minimum.at(z, (py * cols + px)[inside], zz[inside])
+        if not (ok & (span > s)).any():
+            break
+        s *= 2
+    return z.reshape(rows, cols)
+
+
+def visible_pieces(
+    segs: np.ndarray,
+    z: np.ndarray,
+    origin: np.ndarray,
+    pixel: float,
+    tol: float,
+    piece_px: float = 3.0,
+    min_run: int = 0,
+) -> np.ndarray:
+    """Cut view-space segments into short pieces and keep those not behind the z-buffer.
+
+    Parameters
+    ----------
+    segs : (s, 2, 3) array
+        Segments in view coordinates (screen x, screen y, depth).
+    z : (rows, cols) array
+        Depth image from :func:`zbuffer`.
+    origin, pixel
+        Its placement, as in :func:`zbuffer`.
+    tol : float
+        Depth tolerance: a piece whose midpoint is at most ``tol`` behind the farthest depth of
+        the 3 × 3 pixels around it is visible (the neighbourhood absorbs the depth change
+        across one pixel on steep faces).
+    piece_px : float
+        Length of the pieces in pixels.
+    min_run : int
+        For consecutive segments of one polyline: hidden runs shorter than ``min_run`` pieces
+        between visible ones are drawn, then visible runs shorter than ``min_run`` are
+        dropped. Where a curve runs along a silhouette its visibility flickers from piece to
+        piece; this draws it as a few solid runs instead of dots.
+
+    Returns
+    -------
+    (p, 2, 2) array of visible pieces in screen coordinates.
+    """
     if not len(segs):
-        return segs
-    mids = segs.mean(axis=1)
-    _, idx = tree.query(mids)
-    n = vn[idx]
-    keep = n @ eye > -0.05
-    return (segs + offset * n[:, None, :])[keep]
+        return np.zeros((0, 2, 2))
+    a, b = segs[:, 0], segs[:, 1]
+    n = np.clip(np.ceil(np.linalg.norm(b[:, :2] - a[:, :2], axis=1) / (piece_px * pixel)), 1, 256)
+    n = n.astype(np.int64)
+    which = np.repeat(np.arange(len(segs)), n)
+    k = np.arange(len(which)) - np.repeat(np.cumsum(n) - n, n)
+    t0 = (k / n[which])[:, None]
+    t1 = ((k + 1) / n[which])[:, None]
+    d = b[which] - a[which]
+    p0, p1 = a[which] + t0 * d, a[which] + t1 * d
+    mid = (p0 + p1) / 2
+    zmax = maximum_filter(np.where(np.isfinite(z), z, -np.inf), size=3, mode="nearest")
+    rows, cols = z.shape
+    j = np.floor((mid[:, 0] - origin[0]) / pixel).astype(np.int64)
+    i = np.floor((mid[:, 1] - origin[1]) / pixel).astype(np.int64)
+    inside = (i >= 0) & (i < rows) & (j >= 0) & (j < cols)
+    front = np.ones(len(mid), dtype=bool)
+    zi = zmax[i[inside], j[inside]]
+    front[inside] = ~np.isfinite(zi) | (mid[inside, 2] <= zi + tol)
+    if min_run > 1:
+        front = _drop_short_runs(~_drop_short_runs(~front, min_run, inner=True), min_run)
+    return np.stack([p0[front, :2], p1[front, :2]], axis=1)
+
+
+def _drop_short_runs(mask: np.ndarray, n: int, inner: bool = False) -> np.ndarray:
+    """``mask`` with its runs of ``True`` shorter than ``n`` set to ``False`` (with ``inner``,
+    only runs that have a ``False`` neighbour on both sides)."""
+    m = np.asarray(mask, dtype=bool).copy()
+    if not m.any():
+        return m
+    edges = np.diff(np.r_[0, m.astype(np.int8), 0])
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    short = ends - starts < n
+    if inner:
+        short &= (starts > 0) & (ends < len(m))
+    for a, b in zip(starts[short], ends[short], strict=True):
+        m[a:b] = False
+    return m
+
+
+def _color_range(fv, diverging, vmin, vmax) -> tuple[float, float]:
+    finite = np.isfinite(fv)
+    if not finite.any():
+        lo, hi = 0.0, 1.0
+    elif diverging:
+        amax = float(np.max(np.abs(fv[finite])))
+        lo, hi = -amax, amax
+    else:
+        lo, hi = float(fv[finite].min()), float(fv[finite].max())
+    lo = lo if vmin is None else vmin
+    hi = hi if vmax is None else vmax
+    if hi <= lo:
+        hi = lo + 1.0
+    return lo, hi
 
 
 def render_scalar(
@@ -149,9 +321,12 @@ def render_scalar(
     size_px: tuple[int, int] = (800, 800),
     dpi: int = 100,
     ax=None,
+    cax=None,
     hide_back: bool = True,
     shading: float = 0.6,
     up: str = "z",
+    colorbar: bool = True,
+    colorbar_label: str | None = None,
 ):
     """Render a scalar field (and optional iso-lines and curves) on a mesh to a PNG.
 
@@ -174,70 +349,87 @@ def render_scalar(
         Iso-lines of ``|values|``: an int gives that many evenly spaced levels strictly between
         0 and ``max|values|``; a sequence gives explicit levels of ``|values|``.
     curves : sequence of (k, 3) arrays, optional
-        Polylines drawn over the surface (lifted slightly along the normals).
+        Polylines drawn over the surface; the parts hidden behind the surface are left out.
     curve_colors : colour or sequence of colours, optional
         One colour for all curves or one per curve (default: a qualitative cycle).
     view : (elev, azim)
-        Camera angles in degrees (matplotlib convention).
+        Camera angles in degrees (matplotlib's ``view_init`` convention), orthographic.
     title : str, optional
     size_px : (width, height)
         Image size in pixels (with ``dpi``).
-    ax : mpl_toolkits.mplot3d.Axes3D, optional
-        Draw into this axes (for panels) instead of a new figure.
+    ax : matplotlib Axes, optional
+        A 2-D axes to draw into (for panels) instead of a new figure.
+    cax : matplotlib Axes, optional
+        Axes for the colour bar when ``ax`` is given (default: a strip right of ``ax``).
     hide_back : bool
-        Drop curve/contour segments on faces turned away from the camera (approximate hidden
-        line removal; no true occlusion test).
+        Leave out the parts of curves and iso-lines hidden behind the surface (z-buffer test).
     shading : float
         Strength of the normal-based light shading in [0, 1].
     up : {"z", "y", "x"}
         Which model axis is drawn vertical (by a rotation of the scene; curves follow).
+    colorbar : bool
+        Draw a colour bar when ``values`` is given.
+    colorbar_label : str, optional
+        Label of the colour bar.
 
     Returns
     -------
-    matplotlib Axes3D
+    matplotlib Axes
     """
-    R = _up_rotation(up)
-    V = np.asarray(V, dtype=np.float64) @ R.T
-    if curves:
-        curves = [np.asarray(c, dtype=np.float64) @ R.T for c in curves]
+    R = view_frame(view) @ _up_rotation(up)
+    # view coordinates: screen x, screen y, depth (larger = farther from the camera)
+    W = np.asarray(V, dtype=np.float64) @ R.T
+    W[:, 2] *= -1.0
     F = np.asarray(F, dtype=np.int64)
-    n, m = len(V), len(F)
+    n, m = len(W), len(F)
     own = ax is None
+    want_bar = colorbar and values is not None
     if own:
         fig = plt.figure(figsize=(size_px[0] / dpi, size_px[1] / dpi), dpi=dpi)
-        ax = fig.add_axes((0, 0, 1, 1 if title is None else 0.94), projection="3d")
-    ax.computed_zorder = False  # our zorders: surface first, lines on top
+        top = 1.0 if title is None else 1 - 30 / size_px[1]
+        right = 1 - _CBAR_FRACTION if want_bar else 1.0
+        ax = fig.add_axes((0, 0, right, top))
+        if want_bar:
+            cax = fig.add_axes((right + 0.015, 0.15 * top, 0.025, 0.7 * top))
+    fig = ax.figure
     cv = _corner_values(values, n, m, F)
-    fn, vn = _normals(V, F)
-    eye = view_direction(view)
+    P = W[F]
+    fn = _face_normals(P)
+    norm = cm = None
     if cv is None:
         rgba = np.tile(np.array([0.78, 0.78, 0.8, 1.0]), (m, 1))
     else:
         fv = cv.mean(axis=1)
-        finite = np.isfinite(fv)
-        amax = float(np.max(np.abs(fv[finite]))) if finite.any() else 1.0
-        if diverging:
-            lo, hi = -amax, amax
-        else:
-            lo, hi = (float(fv[finite].min()), float(fv[finite].max())) if finite.any() else (0, 1)
-        lo = lo if vmin is None else vmin
-        hi = hi if vmax is None else vmax
-        if hi <= lo:
-            hi = lo + 1.0
+        norm = Normalize(*_color_range(fv, diverging, vmin, vmax))
         cm = colormaps[cmap or ("RdBu_r" if diverging else "viridis")]
-        rgba = cm(Normalize(lo, hi)(fv))
-    light = np.abs(fn @ (eye + np.array([0.3, 0.3, 0.6]) / 2))
-    light = light / max(float(light.max()), 1e-12)
+        rgba = cm(norm(fv))
+    # two-sided headlight tilted to the upper left of the screen (in view coordinates the
+    # camera looks along +depth)
+    light = np.array([-0.3, 0.4, -1.0])
+    light /= np.linalg.norm(light)
+    lum = np.abs(fn @ light)
+    lum = lum / max(float(lum.max()), 1e-12)
     rgba = rgba.copy()
-    rgba[:, :3] *= (1 - shading) + shading * light[:, None]
-    poly = Poly3DCollection(V[F], facecolors=rgba, edgecolors="none", linewidths=0, zorder=1)
-    ax.add_collection3d(poly)
+    rgba[:, :3] *= (1 - shading) + shading * lum[:, None]
 
-    lo_b, hi_b = V.min(axis=0), V.max(axis=0)
+    order = np.argsort(-P[:, :, 2].mean(axis=1), kind="stable")  # back to front
+    poly = PolyCollection(
+        P[order, :, :2],
+        facecolors=rgba[order],
+        edgecolors=rgba[order],
+        linewidths=0.3,
+        zorder=1,
+    )
+    ax.add_collection(poly)
+
+    lo_b, hi_b = W.min(axis=0), W.max(axis=0)
     diag = float(np.linalg.norm(hi_b - lo_b))
-    offset = 4e-3 * diag
-    tree = cKDTree(V) if (curves or contours is not None) else None
+    center = (lo_b + hi_b) / 2
+    # a 4 % margin around the projected bounding box (per screen axis, so a tall shape drawn
+    # next to its colour bar is not pushed away from it by empty space)
+    half = 0.52 * np.maximum(hi_b - lo_b, 1e-12 * diag)[:2]
 
+    line_sets = []
     if contours is not None and cv is not None:
         a = np.abs(cv)
         amax = float(a.max())
@@ -246,12 +438,9 @@ def render_scalar(
             if np.isscalar(contours)
             else np.asarray(contours, dtype=float)
         )
-        segs = [level_set_segments(V, F, a, lv) for lv in levels]
+        segs = [level_set_segments(W, F, a, lv) for lv in levels]
         segs = np.concatenate(segs) if segs else np.zeros((0, 2, 3))
-        if hide_back:
-            segs = _visible_segments(segs, tree, vn, eye, offset * 0.5)
-        ax.add_collection3d(Line3DCollection(segs, colors=contour_color, linewidths=0.7, zorder=2))
-
+        line_sets.append((segs, contour_color, 0.7, 2, 0))  # unordered: no run cleaning
     if curves:
         if curve_colors is None:
             palette = plt.get_cmap("tab10").colors
@@ -261,26 +450,48 @@ def render_scalar(
         else:
             colors = list(curve_colors)
         for c, col in zip(curves, colors, strict=False):
-            c = np.asarray(c, dtype=np.float64)
+            c = np.asarray(c, dtype=np.float64) @ R.T
+            c[:, 2] *= -1.0
             if len(c) < 2:
                 continue
-            segs = np.stack([c[:-1], c[1:]], axis=1)
+            line_sets.append((np.stack([c[:-1], c[1:]], axis=1), col, curve_width, 3, 3))
+    if line_sets:
+        # z-buffer at about the panel's pixel resolution (bounded for large figures)
+        bb = ax.get_position()
+        w_px = fig.get_size_inches() * fig.dpi * np.array([bb.width, bb.height])
+        res = int(np.clip(max(w_px), 200, 1200))
+        pixel = 2 * float(half.max()) / res
+        origin = center[:2] - half
+        shape = tuple(int(np.ceil(2 * h / pixel)) + 1 for h in half[::-1])
+        z = zbuffer(P[:, :, :2], P[:, :, 2], origin, pixel, shape)
+        tol = max(1e-3 * diag, 1.5 * pixel)
+        for segs, col, lw, zo, run in line_sets:
             if hide_back:
-                segs = _visible_segments(segs, tree, vn, eye, offset)
-            ax.add_collection3d(
-                Line3DCollection(segs, colors=[col], linewidths=curve_width, zorder=3)
+                pieces = visible_pieces(segs, z, origin, pixel, tol, min_run=run)
+            else:
+                pieces = segs[:, :, :2]
+            ax.add_collection(
+                LineCollection(pieces, colors=[col], linewidths=lw, capstyle="round", zorder=zo)
             )
 
-    center = (lo_b + hi_b) / 2
-    half = float((hi_b - lo_b).max()) / 2
-    ax.set_xlim(center[0] - half, center[0] + half)
-    ax.set_ylim(center[1] - half, center[1] + half)
-    ax.set_zlim(center[2] - half, center[2] + half)
-    ax.set_box_aspect((1, 1, 1))
-    ax.view_init(elev=view[0], azim=view[1])
+    ax.set_xlim(center[0] - half[0], center[0] + half[0])
+    ax.set_ylim(center[1] - half[1], center[1] + half[1])
+    ax.set_aspect("equal", adjustable="box")
+    if want_bar:
+        ax.set_anchor("E")  # next to the colour bar
     ax.set_axis_off()
     if title:
         ax.set_title(title, fontsize=10)
+    if want_bar:
+        if cax is None:
+            cax = ax.inset_axes((1.02, 0.15, 0.035, 0.7))
+        cb = fig.colorbar(ScalarMappable(norm=norm, cmap=cm), cax=cax)
+        cb.locator = MaxNLocator(nbins=5)
+        cb.update_ticks()
+        cb.ax.tick_params(labelsize=7)
+        if colorbar_label:
+            # above the bar, where it cannot collide with tick labels of any width
+            cb.ax.set_title(colorbar_label, fontsize=8, loc="left")
     if own:
         if path is not None:
             fig.savefig(path, dpi=dpi)
@@ -302,29 +513,45 @@ def render_panels(
     Parameters
     ----------
     panels : sequence of dict
-        Keyword arguments of :func:`render_scalar` per panel (``V``, ``F`` required; ``path``
-        and ``ax`` are set here).
+        Keyword arguments of :func:`render_scalar` per panel (``V``, ``F`` required; ``path``,
+        ``ax`` and ``cax`` are set here). A panel with ``values`` gets its colour bar at its
+        right edge.
     path : path-like
         PNG to write.
     ncols : int
         Panels per row.
     panel_px : (width, height)
         Size of one panel in pixels.
+    suptitle : str, optional
+        Title of the whole figure.
     """
     if not panels:
         raise ValueError("render_panels needs at least one panel")
     ncols = max(1, min(ncols, len(panels)))
     nrows = -(-len(panels) // ncols)
-    fig = plt.figure(figsize=(ncols * panel_px[0] / dpi, nrows * panel_px[1] / dpi), dpi=dpi)
+    W_px, H_px = ncols * panel_px[0], nrows * panel_px[1]
+    head = 40 if suptitle else 0
+    fig = plt.figure(figsize=(W_px / dpi, (H_px + head) / dpi), dpi=dpi)
+    total_h = H_px + head
     for i, kw in enumerate(panels):
         kw = dict(kw)
         kw.pop("path", None)
-        ax = fig.add_subplot(nrows, ncols, i + 1, projection="3d")
-        render_scalar(kw.pop("V"), kw.pop("F"), kw.pop("values", None), ax=ax, **kw)
-    # keep room above the panels for the figure title (~35 px) and the panel titles (~35 px)
-    top = 1 - (70 if suptitle else 35) / (nrows * panel_px[1])
-    fig.subplots_adjust(left=0, right=1, bottom=0, top=top, wspace=0.02, hspace=0.08)
+        r, c = divmod(i, ncols)
+        # panel cell in figure fractions, 30 px kept for the panel title
+        x0 = c * panel_px[0] / W_px
+        w = panel_px[0] / W_px
+        y0 = (H_px - (r + 1) * panel_px[1]) / total_h
+        h = (panel_px[1] - 30) / total_h
+        bar = kw.get("colorbar", True) and kw.get("values") is not None
+        right = w * (1 - _CBAR_FRACTION) if bar else w
+        ax = fig.add_axes((x0, y0, right, h))
+        cax = (
+            fig.add_axes((x0 + right + 0.01 * w, y0 + 0.15 * h, 0.035 * w, 0.7 * h))
+            if bar
+            else None
+        )
+        render_scalar(kw.pop("V"), kw.pop("F"), kw.pop("values", None), ax=ax, cax=cax, **kw)
     if suptitle:
-        fig.suptitle(suptitle, fontsize=12, y=1 - 8 / (nrows * panel_px[1]), va="top")
+        fig.suptitle(suptitle, fontsize=12, y=1 - 8 / total_h, va="top")
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
