@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import re
 import time
 from pathlib import Path
 
@@ -27,6 +28,7 @@ PACKAGES = (
     "pandas",
     "matplotlib",
     "scikit-image",
+    "plotly",
 )
 
 
@@ -114,6 +116,32 @@ window.addEventListener('load', function () {
   });
   document.body.setAttribute('data-imgcheck', JSON.stringify(out));
 });
+</script>"""
+
+# First script of the page: every uncaught error, failed resource, unhandled promise rejection
+# and console.error call is kept in <body data-errors="[...]">, so a DOM dump shows them.
+_ERROR_SCRIPT = """<script>
+(function () {
+  var errs = [];
+  function show() {
+    if (document.body) document.body.setAttribute('data-errors', JSON.stringify(errs));
+  }
+  function record(msg) { errs.push(String(msg)); show(); }
+  window.addEventListener('error', function (e) {
+    var t = e.target;
+    if (t && t !== window && (t.src || t.href)) record('failed to load ' + (t.src || t.href));
+    else record(e.message || e);
+  }, true);
+  window.addEventListener('unhandledrejection', function (e) {
+    record('unhandled rejection: ' + (e.reason && e.reason.stack || e.reason));
+  });
+  var original = console.error;
+  console.error = function () {
+    record(Array.prototype.map.call(arguments, String).join(' '));
+    return original.apply(console, arguments);
+  };
+  document.addEventListener('DOMContentLoaded', show);
+})();
 </script>"""
 
 _STYLE = """<style>
@@ -378,13 +406,68 @@ def figures_section(root: Path, fig_dir: Path) -> str:
     return "\n".join(parts)
 
 
+def view3d_section(root: Path, folder: Path, doc: dict) -> tuple[str, str]:
+    """HTML of the interactive 3-D view, and the ``<script>`` tags that draw it.
+
+    Writes ``plotly.min.js`` (the plotly.js bundle of the installed plotly wheel) next to the
+    report, so the page needs no network.
+
+    Returns
+    -------
+    (str, str)
+        The section's HTML, and the scripts to place after it (the bundle, then the figure).
+    """
+    import plotly
+    import plotly.offline
+
+    from experiments.view3d import figure_script
+
+    bundle = root / "plotly.min.js"
+    js = plotly.offline.get_plotlyjs()
+    if not bundle.is_file() or bundle.stat().st_size != len(js.encode("utf-8")):
+        bundle.write_text(js, encoding="utf-8")
+    found = re.search(r"plotly\.js v(\d+\.\d+\.\d+)", js[:2000])
+    js_version = found.group(1) if found else "(unknown version)"
+    ev = ", ".join(f"{x:.2f}" for x in doc["eigenvalues_times_area"])
+    z = doc["zero_sets"][doc["chi"]]
+    r = doc["hks_ratio"][doc["chi"]]
+    flips = doc["face_sign_changes"]
+    text = (
+        f"<p>{_esc(doc['mesh'])} ({doc['vertices']} vertices, β = {doc['beta']}). Shown first: "
+        f"eigenfunctions of bundle χ={_esc(doc['chi'])} (λ·area = {ev}), one colour per face "
+        "in that face's gauge. Across the dashed transition set S "
+        f"({doc['transition_edges']} edges) the colour jumps between red and blue with no "
+        "white band: the section's local sign flips there by definition, while at its zero "
+        "set it passes through white. The face value of the first eigenfunction changes sign "
+        f"across {100 * flips['across_S']:.0f} % of the edges of S and across "
+        f"{100 * flips['elsewhere']:.1f} % of the other edges (those its zero set crosses). "
+        "The black line is the zero set of the first "
+        f"eigenfunction (length {z['length']:.3g}, homology class {_esc(z['class'])}); the "
+        "legend adds the zero sets of the other bundles. The dropdown switches to the heat "
+        f"kernel signature at t = {doc['hks_time']:.3g} (from {doc['k']} eigenpairs per "
+        f"bundle): HKS_χ / HKS_trivial of χ={_esc(doc['chi'])} ranges from {r['min']:.3g} "
+        f"to {r['max']:.3g}. Drag to rotate, scroll to zoom.</p>"
+        f"<p class='note'>Drawn with plotly.js {_esc(js_version)} (from the plotly "
+        f"{_esc(plotly.__version__)} wheel), loaded from plotly.min.js next to this page: no "
+        "network access is needed.</p>"
+    )
+    fig_json = (folder / doc["files"]["figure"]).read_text(encoding="utf-8")
+    html_text = (
+        "<h2>Interactive 3-D view</h2>" + text + "<div id='view3d' style='height:680px'></div>"
+    )
+    scripts = '<script src="plotly.min.js"></script>' + figure_script(fig_json, "view3d")
+    return html_text, scripts
+
+
 def build_report(
     root: str | os.PathLike, title: str = "bundledna demo", seconds: float | None = None
 ) -> Path:
     """Write ``root/report.html`` from the experiment outputs found below ``root``.
 
-    Looks for ``retrieval/*_retrieval.json``, ``deformation/*.json`` (the case documents) and
-    ``figures/validation.json`` and ``figures/fig*.png``. Images are linked by relative paths.
+    Looks for ``view3d/view3d.json`` (the interactive view, :mod:`experiments.view3d`),
+    ``retrieval/*_retrieval.json``, ``deformation/*.json`` (the case documents) and
+    ``figures/validation.json`` and ``figures/fig*.png``. Images are linked by relative paths;
+    the plotly.js bundle is written next to the report.
     """
     root = Path(root)
     parts = [
@@ -394,6 +477,11 @@ def build_report(
         + f"; versions: {_esc(json.dumps(package_versions()))}. Raw numbers (CSV/JSON) "
         "sit next to every figure.</p>",
     ]
+    scripts = ""
+    v3 = root / "view3d" / "view3d.json"
+    if v3.is_file():
+        section, scripts = view3d_section(root, v3.parent, json.loads(v3.read_text()))
+        parts.append(section)
     ret = sorted((root / "retrieval").glob("*_retrieval.json"))
     if ret:
         parts.append("<h2>Retrieval: baseline vs trivial vs multi-bundle Shape-DNA</h2>")
@@ -421,8 +509,9 @@ def build_report(
         parts.append(figures_section(root, fig_dir))
     html_text = (
         "<!DOCTYPE html><html><head><meta charset='utf-8'>"
-        f"<title>{_esc(title)}</title>{_STYLE}</head><body>"
+        f"<title>{_esc(title)}</title>{_ERROR_SCRIPT}{_STYLE}</head><body>"
         + "\n".join(parts)
+        + scripts
         + _CHECK_SCRIPT
         + "</body></html>\n"
     )

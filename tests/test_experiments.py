@@ -171,3 +171,25 @@ def test_figures_quick(tmp_path):
     doc = fig9_boundary(tmp_path, quick=True, shared=False, k=6)
     assert doc["dirichlet_above_neumann"]
     assert (tmp_path / "fig9_eigenfunctions.png").stat().st_size > 0
+
+
+def test_view3d_of_a_torus_shows_the_sign_flip_across_the_transition_set():
+    from experiments.shapes import torus_of_revolution
+    from experiments.view3d import bundle_view
+
+    V, F = torus_of_revolution(1.0, 0.4, 32, 12)
+    fig, doc = bundle_view(V, F, k=8, n_eigenfunctions=2)
+    mesh = fig.data[0]
+    assert mesh.type == "mesh3d" and mesh.intensitymode == "cell"
+    assert len(mesh.intensity) == len(F) and len(mesh.x) == len(V)
+    # the first eigenfunction keeps its sign in the gauge except across S and its zero set
+    assert doc["face_sign_changes"]["across_S"] > 0.9
+    assert doc["face_sign_changes"]["elsewhere"] < 0.1
+    assert doc["beta"] == 2 and doc["chi"] != "00"
+    # one colouring per eigenfunction, the trivial log HKS and a ratio per nontrivial bundle
+    buttons = fig.layout.updatemenus[0].buttons
+    assert len(buttons) == 2 + 1 + 3
+    lines = [t for t in fig.data if t.type == "scatter3d"]
+    assert len(lines) == 3 + 1  # three zero sets and the transition set
+    assert doc["zero_sets"][doc["chi"]]["class"] == doc["chi"]
+    assert all(0 <= r["min"] <= r["max"] <= 1 + 1e-9 for r in doc["hks_ratio"].values())

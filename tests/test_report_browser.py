@@ -4,6 +4,9 @@ The report is built by ``bundledna demo --tiny`` (seconds). The browser part run
 ``/usr/bin/chromium`` is installed (FACTS.md: ``apt-get install --no-install-recommends
 chromium``) and is skipped otherwise. With ``?check=1`` the page's own script records each
 image's ``naturalWidth`` in ``<body data-imgcheck>`` after the load event; ``--dump-dom`` shows it.
+The page's first script keeps every uncaught error, failed resource and ``console.error`` call
+in ``<body data-errors>``, and the 3-D view records in ``<body data-view3d>`` that it was drawn
+and where, so a screenshot can be cut to the view.
 """
 
 from __future__ import annotations
@@ -80,6 +83,12 @@ def test_report_sentences_quote_the_measured_numbers(report):
     )
 
 
+def _body(dom: str) -> dict:
+    p = _Collect()
+    p.feed(dom)
+    return p.body
+
+
 def _chromium(args: list[str], timeout: int = 90) -> subprocess.CompletedProcess:
     with tempfile.TemporaryDirectory() as profile:
         cmd = [
@@ -128,3 +137,62 @@ def _collect_file(path: Path) -> _Collect:
     p = _Collect()
     p.feed(path.read_text(encoding="utf-8"))
     return p
+
+
+def test_report_is_offline(report):
+    """Scripts come from files next to the report (no CDN); the plotly bundle is there."""
+    text = report.read_text(encoding="utf-8")
+    srcs = [m.split('"')[1] for m in text.split("<script src=")[1:]]
+    assert srcs == ["plotly.min.js"]
+    assert (report.parent / "plotly.min.js").stat().st_size > 1_000_000
+    assert "cdn.plot.ly" not in text and "https://" not in text.split("<body")[0]
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed")
+def test_browser_no_console_errors_and_view_drawn(report):
+    url = report.resolve().as_uri() + "?check=1"
+    proc = _chromium(
+        ["--enable-logging=stderr", "--v=0", "--virtual-time-budget=15000", "--dump-dom", url]
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    body = _body(proc.stdout)
+    assert "data-errors" in body, "the page's error collector did not run"
+    assert json.loads(body["data-errors"]) == []
+    # uncaught exceptions also reach chromium's own console log
+    console = [ln for ln in proc.stderr.splitlines() if ":CONSOLE" in ln]
+    assert not [ln for ln in console if "Uncaught" in ln or "Error:" in ln], console
+    view = json.loads(body.get("data-view3d", "{}"))
+    assert view.get("drawn") and view.get("webgl"), view
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed")
+def test_browser_3d_view_draws_pixels(report, tmp_path):
+    """The plot area of the 3-D view holds the mesh: many non-white pixels, red and blue ones
+    (the diverging eigenfunction), not a blank WebGL canvas."""
+    import matplotlib.image as mpimg
+
+    url = report.resolve().as_uri() + "?check=1"
+    dom = _chromium(["--virtual-time-budget=15000", "--window-size=1200,1400", "--dump-dom", url])
+    x, y, w, h = json.loads(_body(dom.stdout)["data-view3d"])["rect"]
+    shot = tmp_path / "view3d.png"
+    proc = _chromium(
+        [
+            "--virtual-time-budget=15000",
+            f"--screenshot={shot}",
+            "--window-size=1200,1400",
+            report.resolve().as_uri(),
+        ]
+    )
+    assert shot.is_file(), proc.stderr[-2000:]
+    px = mpimg.imread(shot)[..., :3]
+    assert y + h <= px.shape[0], "the 3-D view is below the screenshot"
+    # the scene, without the dropdown (top) and the colour bar (right)
+    area = px[int(y + 0.1 * h) : int(y + h), int(x) : int(x + 0.8 * w)]
+    assert float(area.std()) > 0.1
+    coloured = np.abs(area - 1.0).sum(axis=-1) > 0.3
+    assert coloured.mean() > 0.05  # the mesh covers part of the area
+    # a first eigenfunction keeps one sign in most faces' gauge: the other sign shows near the
+    # transition set only, on a small (light blue on the kitten) part of the mesh
+    red = (area[..., 0] - area[..., 2] > 0.1).mean()
+    blue = (area[..., 2] - area[..., 0] > 0.1).mean()
+    assert red > 0.001 and blue > 0.001, (red, blue)

@@ -2,8 +2,9 @@
 
 Generates a small labelled dataset, indexes it in parallel, runs the retrieval study and the
 deformation-sensitivity experiment at a reduced size, the validation table and Figs. 7 and 9,
-and writes
-``DIR/report.html`` (one page: tables, figures, and sentences generated from the numbers).
+and the interactive 3-D view of a bundle on the kitten (a torus of revolution without the real
+meshes), and writes ``DIR/report.html`` (one page: tables, figures, the 3-D view, and sentences
+generated from the numbers; the plotly.js bundle is written next to it).
 """
 
 from __future__ import annotations
@@ -93,6 +94,12 @@ def run(args) -> int:
         fig7_spectra(out / "figures", quick=True)
         fig9_boundary(out / "figures", quick=True)
         timings["figures"] = time.perf_counter() - t
+    t = time.perf_counter()
+    _say("demo: interactive 3-D view (a bundle's eigenfunctions, zero sets and HKS)")
+    from experiments.view3d import write_view
+
+    write_view(out / "view3d", k=20 if args.tiny else 40)
+    timings["view3d"] = time.perf_counter() - t
     total = time.perf_counter() - t0
     timings["total"] = total
     write_json(
