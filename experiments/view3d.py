@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["find_mesh", "bundle_view", "write_view"]
+__all__ = ["find_mesh", "bundle_view", "write_view", "figure_script"]
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -406,7 +406,8 @@ def write_view(
 def figure_script(figure_json: str, div_id: str = "view3d") -> str:
     """The ``<script>`` that draws a plotly figure JSON into ``div_id`` and records the result.
 
-    After drawing, ``<body data-view3d>`` holds ``{"drawn": true, "webgl": …, "rect": […]}``
+    After every drawing (the first, and each redraw after a resize), ``<body data-view3d>``
+    holds ``{"drawn": true, "webgl": …, "rect": [left, top, width, height]}`` in page pixels,
     so a headless browser's DOM dump shows that the view was drawn and where.
     """
     safe = figure_json.replace("</", "<\\/")  # no accidental end of the script element
@@ -415,11 +416,15 @@ def figure_script(figure_json: str, div_id: str = "view3d") -> str:
         f"  var fig = {safe};\n"
         f"  var div = document.getElementById({json.dumps(div_id)});\n"
         "  var config = {responsive: true, displaylogo: false, scrollZoom: true};\n"
-        "  Plotly.newPlot(div, fig.data, fig.layout, config).then(function () {\n"
+        "  function record() {\n"
         "    var r = div.getBoundingClientRect();\n"
         "    var gl = !!document.createElement('canvas').getContext('webgl');\n"
         "    document.body.setAttribute('data-view3d', JSON.stringify({drawn: true, webgl: gl,\n"
         "      rect: [r.left + window.scrollX, r.top + window.scrollY, r.width, r.height]}));\n"
+        "  }\n"
+        "  Plotly.newPlot(div, fig.data, fig.layout, config).then(function () {\n"
+        "    record();\n"
+        "    div.on('plotly_afterplot', record);  // again after a responsive resize\n"
         "  });\n"
         "})();\n</script>"
     )
