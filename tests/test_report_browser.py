@@ -96,6 +96,9 @@ def _chromium(args: list[str], timeout: int = 90) -> subprocess.CompletedProcess
             "--headless",
             "--no-sandbox",
             "--disable-gpu",
+            # WebGL through SwiftShader: Chromium still falls back to it by itself, but warns
+            # that the automatic fallback is deprecated and will need this flag
+            "--enable-unsafe-swiftshader",
             "--disable-background-networking",
             "--disable-component-update",
             "--disable-sync",
