@@ -595,6 +595,7 @@ def geometry_aware_generators(
     max_bundles: int | None = MAX_BUNDLES,
     subdivisions: int | None = None,
     progress: Callable[[int, int, str], None] | None = None,
+    workers: int | None = None,
     **solver_options,
 ) -> GeneratorSelection:
     """Shortest independent zero-set cycles of first eigenfunctions (seed Fig. 5).
@@ -612,7 +613,10 @@ def geometry_aware_generators(
     subdivisions : int, optional
         See :func:`zero_set`.
     progress : callable, optional
-        ``progress(i, n, chi)`` before each bundle.
+        ``progress(i, n, chi)`` once per bundle (see :func:`descriptors.spectra.solve_bundles`).
+    workers : int, optional
+        Processes solving bundles at the same time (default: all cores for more than one
+        bundle); see :func:`descriptors.spectra.solve_bundles`.
     **solver_options
         Passed to :func:`descriptors.spectra.solve_bundles` (``shift``, ``factorization``).
 
@@ -620,7 +624,7 @@ def geometry_aware_generators(
     -------
     GeneratorSelection
     """
-    from .spectra import solve_bundles
+    from .spectra import check_workers, solve_bundles
 
     beta = problem.beta
     if beta == 0:
@@ -636,12 +640,28 @@ def geometry_aware_generators(
                 raise ValueError(f"bundle {c!r} is trivial: its first eigenfunction has no zeros")
             if c not in chis:
                 chis.append(c)
+    n_workers = check_workers(workers, len(chis))
+    # batches of a few bundles per worker: only one batch's eigenvectors are held at a time,
+    # and a worker idles at most once per batch
+    size = 8 * n_workers if n_workers > 1 else 1
     zsets = []
-    for i, chi in enumerate(chis):
-        if progress is not None:
-            progress(i, len(chis), chi)
-        spec = solve_bundles(problem, k, [chi], max_beta=beta, **solver_options)
-        zsets.append(bundle_zero_set(problem, spec.bundles[0], 0, subdivisions))
+    for start in range(0, len(chis), size):
+        batch = chis[start : start + size]
+
+        def batch_progress(i, n, chi, start=start):
+            if progress is not None:
+                progress(start + i, len(chis), chi)
+
+        spec = solve_bundles(
+            problem,
+            k,
+            batch,
+            max_beta=beta,
+            progress=batch_progress,
+            workers=n_workers,
+            **solver_options,
+        )
+        zsets += [bundle_zero_set(problem, b, 0, subdivisions) for b in spec.bundles]
     by_length = sorted(range(len(zsets)), key=lambda i: zsets[i].length)
     kept = independent_subset([z.cls for z in zsets], by_length)
     if len(kept) < beta:

@@ -297,6 +297,191 @@ def solve_bundle(
     )
 
 
+class BundleWorkerError(RuntimeError):
+    """A worker process solving bundles died (killed, e.g. out of memory, or crashed)."""
+
+
+def available_cores() -> int:
+    """Cores this process may run on (its CPU affinity), at least 1."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # no affinity outside Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def check_workers(workers: int | None, n_bundles: int) -> int:
+    """Worker processes for ``n_bundles`` bundles.
+
+    Parameters
+    ----------
+    workers : int or None
+        Requested processes; ``None``: all available cores when more than one bundle is
+        solved, 1 otherwise.
+    n_bundles : int
+
+    Returns
+    -------
+    int
+        ``min(workers, n_bundles)``, at least 1.
+
+    Raises
+    ------
+    ValueError
+        If ``workers`` is not a positive integer or None.
+    """
+    if workers is None:
+        workers = available_cores() if n_bundles > 1 else 1
+    elif isinstance(workers, bool) or not isinstance(workers, (int, np.integer)):
+        raise ValueError(f"workers must be a positive integer or None, got {workers!r}")
+    elif workers < 1:
+        raise ValueError(f"workers must be a positive integer or None, got {workers}")
+    return int(max(1, min(workers, n_bundles)))
+
+
+def _solve_one(
+    problem: BundleProblem,
+    chi: str,
+    k: int,
+    shift: float | None,
+    factorization: str,
+    warm_start: Spectra | None,
+    keep_eigenvectors: bool,
+    eigen_options: dict,
+) -> BundleSpectrum:
+    """One bundle, with its warm start and without eigenvectors unless they are kept."""
+    opts = dict(eigen_options)
+    if warm_start is not None:
+        try:
+            opts["X0"] = warm_start.bundle(chi).eigenvectors
+        except KeyError:
+            pass
+    b = solve_bundle(problem, chi, k, shift, factorization, **opts)
+    if not keep_eigenvectors:
+        b = replace(b, eigenvectors=None, solver=replace(b.solver, eigenvectors=None))
+    return b
+
+
+# What a bundle worker process solves with, set by _init_worker. Workers are forked, so this
+# is the parent's own memory, shared copy-on-write: the mesh and matrices are never pickled.
+_WORKER_STATE: dict | None = None
+
+
+def _init_worker(state: dict) -> None:
+    global _WORKER_STATE
+    _WORKER_STATE = state
+    from threadpoolctl import threadpool_limits
+
+    # one BLAS thread per process: several workers on few cores would oversubscribe them
+    # (ARPACK ran 3-10x slower with 2 BLAS threads on 2 busy cores)
+    threadpool_limits(1)
+
+
+def _worker_solve(chi: str) -> BundleSpectrum:
+    st = _WORKER_STATE
+    if st is None:  # pragma: no cover - only reachable when misused outside the pool
+        raise RuntimeError("bundle worker used without its initializer")
+    return _solve_one(
+        st["problem"],
+        chi,
+        st["k"],
+        st["shift"],
+        st["factorization"],
+        st["warm_start"],
+        st["keep_eigenvectors"],
+        st["eigen_options"],
+    )
+
+
+def _fork_context() -> tuple[object | None, str | None]:
+    """The fork multiprocessing context and None, or None and why fork cannot be used."""
+    import multiprocessing as mp
+
+    if "fork" not in mp.get_all_start_methods():
+        return None, "the fork start method is not available on this platform"
+    if mp.current_process().daemon:
+        return None, "this is a daemonic process, which may not have children"
+    return mp.get_context("fork"), None
+
+
+def _describe_deaths(processes) -> str:
+    """How the pool's processes ended, e.g. ``" (SIGKILL)"``; empty when none failed."""
+    import signal
+
+    codes = set()
+    for proc in processes:
+        proc.join(timeout=1.0)
+        code = proc.exitcode
+        if code is None or code == 0:
+            continue
+        if code < 0:
+            try:
+                codes.add(signal.Signals(-code).name)
+            except ValueError:
+                codes.add(f"signal {-code}")
+        else:
+            codes.add(f"exit code {code}")
+    if len(codes) > 1:
+        # the pool terminates the survivors of a broken pool: their SIGTERM is not the cause
+        codes.discard("SIGTERM")
+    return f" ({', '.join(sorted(codes))})" if codes else ""
+
+
+def _solve_parallel(
+    chis: list[str], workers: int, ctx, state: dict, progress
+) -> list[BundleSpectrum]:
+    """Bundles in a pool of forked processes; results in the order of ``chis``."""
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    out: list[BundleSpectrum | None] = [None] * len(chis)
+    pool = ProcessPoolExecutor(
+        max_workers=workers, mp_context=ctx, initializer=_init_worker, initargs=(state,)
+    )
+    processes: list = []
+    pending: dict = {}
+    ok = False
+    try:
+        pending = {pool.submit(_worker_solve, chis[0]): 0}
+        # with fork the pool starts all its processes at the first submit; keep them to
+        # report how one died and to stop the others on an error
+        processes = list((getattr(pool, "_processes", None) or {}).values())
+        for i in range(1, len(chis)):
+            pending[pool.submit(_worker_solve, chis[i])] = i  # raises once the pool broke
+        done = 0
+        while pending:
+            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                i = pending.pop(fut)
+                out[i] = fut.result()  # a worker's exception is raised here
+                if progress is not None:
+                    progress(done, len(chis), chis[i])
+                done += 1
+        ok = True
+    except BrokenProcessPool:
+        lost = [i for i, b in enumerate(out) if b is None]
+        names = ", ".join(chis[j] or "(trivial)" for j in lost[:8])
+        more = f" and {len(lost) - 8} more" if len(lost) > 8 else ""
+        raise BundleWorkerError(
+            f"a bundle worker process died{_describe_deaths(processes)}, killed "
+            f"(e.g. out of memory) or crashed, with {len(lost)} bundle(s) unsolved "
+            f"({names}{more}); {workers} processes were solving at once: fewer "
+            "workers (1: serial, in this process) need less memory"
+        ) from None
+    finally:
+        if ok:
+            pool.shutdown(wait=True)
+        else:
+            # an error or an interrupt: do not wait for bundles nobody will read. The pool's
+            # manager thread sees the workers end and reaps them; shutdown waits for it.
+            for fut in pending:
+                fut.cancel()
+            for proc in processes:
+                if proc.exitcode is None:
+                    proc.terminate()
+            pool.shutdown(wait=True, cancel_futures=True)
+    return out  # type: ignore[return-value]
+
+
 def solve_bundles(
     problem: BundleProblem,
     k: int = 50,
@@ -305,7 +490,7 @@ def solve_bundles(
     factorization: str = "auto",
     max_beta: int = MAX_ALL_BETA,
     progress=None,
-    workers: int = 1,
+    workers: int | None = None,
     warm_start: Spectra | None = None,
     keep_eigenvectors: bool = True,
     **eigen_options,
@@ -324,47 +509,79 @@ def solve_bundles(
     max_beta : int
         Largest beta for which ``"all"`` is accepted.
     progress : callable, optional
-        Called as ``progress(i, n, chi)`` before each bundle.
-    workers : int
-        Bundles solved at the same time in threads (CHOLMOD and BLAS release the GIL). Keep
-        BLAS single-threaded (``OPENBLAS_NUM_THREADS=1``) when using more than one.
+        Called in the calling process as ``progress(i, n, chi)``: before bundle ``i`` when
+        solving serially; when bundle ``chi`` finishes, ``i`` bundles having finished before
+        it, when solving in several processes. Once per bundle either way.
+    workers : int, optional
+        Processes solving bundles at the same time; default (``None``): all cores of the CPU
+        affinity when more than one bundle is solved, 1 otherwise; at most one per bundle.
+        With more than one, bundles are solved in processes forked from this one, which
+        share the prepared problem copy-on-write (the mesh and matrices are not copied per
+        bundle) and run one BLAS thread each; each bundle's results come back through the
+        pool. Where fork is unavailable (or in a daemonic process) bundles are solved
+        serially, with a log message. 1 solves in this process.
     warm_start : Spectra, optional
         Spectra of a nearby problem with the same connectivity and generators (e.g. the
-        previous frame of a deformation): its eigenvectors start the block eigensolver.
+        previous frame of a deformation): its eigenvectors of bundle χ start the solve of χ.
     keep_eigenvectors : bool
         ``False``: drop each bundle's eigenvectors once it is solved (``eigenvectors`` is then
         ``None``), so peak memory is that of one bundle instead of growing by n·k·8 bytes
-        per bundle (at 200k vertices, k = 50: 80 MB per bundle, 1.3 GB for 16 bundles).
+        per bundle (at 200k vertices, k = 50: 80 MB per bundle, 1.3 GB for 16 bundles); in
+        worker processes they are then not sent back either.
     **eigen_options
         Passed to :func:`descriptors.eigen.eigensolve` (``method``, ``block``, ``ncv``, ...).
 
     Returns
     -------
     Spectra
+        Bundles in the order of the selection.
+
+    Raises
+    ------
+    ValueError
+        If ``workers`` is not a positive integer or None (and for a bad selection).
+    BundleWorkerError
+        If a worker process died (killed, e.g. out of memory, or crashed). An exception
+        raised while solving a bundle in a worker is raised again here, with its message.
     """
     chis = select_bundles(bundles, problem.beta, max_beta)
-
-    def one(i: int, chi: str) -> BundleSpectrum:
-        if progress is not None:
-            progress(i, len(chis), chi)
-        opts = dict(eigen_options)
-        if warm_start is not None:
-            try:
-                opts["X0"] = warm_start.bundle(chi).eigenvectors
-            except KeyError:
-                pass
-        b = solve_bundle(problem, chi, k, shift, factorization, **opts)
-        if not keep_eigenvectors:
-            b = replace(b, eigenvectors=None, solver=replace(b.solver, eigenvectors=None))
-        return b
-
-    if workers <= 1 or len(chis) == 1:
-        out = [one(i, chi) for i, chi in enumerate(chis)]
+    n_workers = check_workers(workers, len(chis))
+    state = {
+        "problem": problem,
+        "k": k,
+        "shift": shift,
+        "factorization": factorization,
+        "warm_start": warm_start,
+        "keep_eigenvectors": keep_eigenvectors,
+        "eigen_options": eigen_options,
+    }
+    ctx = None
+    if n_workers > 1:
+        ctx, why = _fork_context()
+        if ctx is None:
+            # a warning only when processes were asked for: the default falls back quietly
+            level = logging.INFO if workers is None else logging.WARNING
+            log.log(level, "solving %d bundles serially: %s", len(chis), why)
+    if ctx is None:
+        out = []
+        for i, chi in enumerate(chis):
+            if progress is not None:
+                progress(i, len(chis), chi)
+            out.append(
+                _solve_one(
+                    problem,
+                    chi,
+                    k,
+                    shift,
+                    factorization,
+                    warm_start,
+                    keep_eigenvectors,
+                    eigen_options,
+                )
+            )
     else:
-        from concurrent.futures import ThreadPoolExecutor
-
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            out = list(pool.map(one, range(len(chis)), chis))
+        log.info("solving %d bundles in %d processes", len(chis), n_workers)
+        out = _solve_parallel(chis, n_workers, ctx, state, progress)
     return Spectra(problem, k, tuple(out))
 
 

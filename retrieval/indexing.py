@@ -107,7 +107,9 @@ def compute_shape(key: str, path: str, params: dict) -> dict:
     path : str
         Mesh file.
     params : dict
-        :meth:`IndexParams.as_dict` (a plain dict, so the task travels cheaply to workers).
+        :meth:`IndexParams.as_dict` (a plain dict, so the task travels cheaply to workers),
+        and optionally ``"bundle_workers"``: processes solving the shape's bundles (the
+        ``workers`` of :func:`descriptors.spectra.solve_bundles`; default 1, serial).
 
     Returns
     -------
@@ -144,6 +146,7 @@ def compute_shape(key: str, path: str, params: dict) -> dict:
                 "all" if multi else "trivial",
                 max_beta=max(p.max_beta, beta if multi else 0),
                 keep_eigenvectors=False,  # descriptors need the eigenvalues only
+                workers=params.get("bundle_workers", 1),
             )
             opts = dict(k=p.k, normalization=p.normalization, reweight=p.reweight)
             trivial = shape_dna(spectra, form="trivial", **opts).values
@@ -319,11 +322,13 @@ def _dask(
 def _results(tasks, params: dict, jobs: int, scheduler, compute: Compute) -> Iterable[dict]:
     if not tasks:
         return iter(())
+    # parallel shapes solve their bundles serially (jobs x cores processes would only
+    # oversubscribe the cores); one shape at a time solves its bundles on all cores
     if scheduler is not None:
-        return _dask(tasks, params, scheduler, compute)
+        return _dask(tasks, {**params, "bundle_workers": 1}, scheduler, compute)
     if jobs != 1:
-        return _joblib(tasks, params, jobs, compute)
-    return _serial(tasks, params, compute)
+        return _joblib(tasks, {**params, "bundle_workers": 1}, jobs, compute)
+    return _serial(tasks, {**params, "bundle_workers": None}, compute)
 
 
 def _sync_with_dataset(ds, shapes, spectra, failures, retry_failed):
@@ -407,7 +412,10 @@ def build_index(
     params : IndexParams, optional
         Must equal the parameters of an existing index in ``out``.
     jobs : int
-        Local worker processes (joblib/loky); ``-1`` = all cores.
+        Shapes computed at the same time in local worker processes (joblib/loky); ``-1`` =
+        all cores. With more than one, each shape's bundles are solved serially in its
+        worker; with 1, shapes are computed one by one and each shape's bundles are solved
+        in parallel on all cores (:func:`descriptors.spectra.solve_bundles`).
     scheduler : str or distributed.Client, optional
         Address of a Dask scheduler (``tcp://host:8786``) or a client; overrides ``jobs``.
         Workers must see the mesh files at the same paths.

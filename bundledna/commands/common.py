@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+
 
 def add_mesh_options(p) -> None:
     """``--generators`` and ``--largest-component``: how a mesh is prepared."""
@@ -31,4 +33,27 @@ def add_descriptor_options(p, verb: str) -> None:
         choices=("euclidean", "log"),
         default="euclidean",
         help="distance on the values or on their logarithms (default euclidean)",
+    )
+
+
+def positive_jobs(text: str) -> int:
+    """``--jobs`` value: a positive integer (argparse turns the error into ``error: …``)."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {n}")
+    return n
+
+
+def add_jobs_option(p) -> None:
+    """``--jobs N``: processes solving the bundles of the mesh at the same time."""
+    p.add_argument(
+        "--jobs",
+        type=positive_jobs,
+        default=None,
+        metavar="N",
+        help="processes solving bundles at the same time (default: all cores when more than "
+        "one bundle is solved; 1 = serial, in this process)",
     )

@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from ..output import write_json, write_text_atomic
-from .common import add_mesh_options
+from .common import add_jobs_option, add_mesh_options
 
 
 def register(sub) -> None:
@@ -66,6 +66,7 @@ def register(sub) -> None:
         help="lattice steps per edge for P2/P3 zero sets (default 2*order)",
     )
     add_mesh_options(p)
+    add_jobs_option(p)
     p.add_argument("--bc", default="neumann", help="boundary condition (default neumann)")
     p.set_defaults(func=run)
 
@@ -101,6 +102,7 @@ def run(args) -> int:
         max_bundles=args.max_bundles or None,
         subdivisions=args.subdivisions,
         progress=progress,
+        workers=args.jobs,
     )
     doc = {
         "mesh": {"path": str(args.mesh), **info.as_dict()},

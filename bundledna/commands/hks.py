@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..output import write_json, write_text_atomic
-from .common import add_mesh_options
+from .common import add_jobs_option, add_mesh_options
 
 FORMATS = (".csv", ".npz")
 
@@ -53,6 +53,7 @@ def register(sub) -> None:
     )
     p.add_argument("--scaled", action="store_true", help="divide by the heat trace Z(t)")
     add_mesh_options(p)
+    add_jobs_option(p)
     p.add_argument("--out", required=True, metavar="FILE", help="output .csv or .npz")
     p.add_argument(
         "--ply",
@@ -212,7 +213,7 @@ def run(args) -> int:
     def progress(i, n, chi):
         print(f"  bundle {i + 1}/{n} chi={chi or '(none)'}", file=sys.stderr)
 
-    spectra = solve_bundles(problem, args.k, chis, progress=progress)
+    spectra = solve_bundles(problem, args.k, chis, progress=progress, workers=args.jobs)
     if times is None:
         times = common_auto_times(spectra, 10 if args.auto is None else args.auto)
     if args.time_index is not None and not -len(times) <= args.time_index < len(times):

@@ -56,7 +56,9 @@ def register(sub) -> None:
         "--jobs",
         type=int,
         default=1,
-        help="parallel local processes (joblib); -1 = all cores (default 1)",
+        help="shapes computed at the same time in local processes (joblib); -1 = all "
+        "cores (default 1). With more than one, each shape's bundles are solved serially; "
+        "with 1, the bundles of each shape are solved on all cores",
     )
     p.add_argument(
         "--scheduler",

@@ -6,7 +6,7 @@ import sys
 import time
 
 from ..output import write_json
-from .common import add_mesh_options
+from .common import add_jobs_option, add_mesh_options
 
 
 def register(sub) -> None:
@@ -34,6 +34,7 @@ def register(sub) -> None:
         "loop, comma-separated, loops ordered by smallest vertex index",
     )
     add_mesh_options(p)
+    add_jobs_option(p)
     p.add_argument(
         "--max-beta",
         type=int,
@@ -71,7 +72,13 @@ def run(args) -> int:
     # only eigenvalues are written: dropping each bundle's eigenvectors keeps the peak memory
     # of all bundles at that of one
     spectra = solve_bundles(
-        problem, args.k, chis, max_beta=max_beta, progress=progress, keep_eigenvectors=False
+        problem,
+        args.k,
+        chis,
+        max_beta=max_beta,
+        progress=progress,
+        workers=args.jobs,
+        keep_eigenvectors=False,
     )
     doc = spectra.as_dict(path=str(args.mesh))
     doc["seconds"] = time.perf_counter() - t0

@@ -1,0 +1,182 @@
+"""Bundles solved in forked worker processes: same results as serial, errors surface."""
+
+from __future__ import annotations
+
+import os
+import signal
+from dataclasses import replace
+
+import igl
+import numpy as np
+import pytest
+
+import descriptors.spectra as spectra_mod
+from bundledna.cli import main
+from descriptors.spectra import BundleWorkerError, check_workers, prepare, solve_bundles
+from experiments.shapes import genus_surface
+
+K = 6
+
+
+@pytest.fixture(scope="module")
+def genus2():
+    V, F = genus_surface(2, 12, seed=0)
+    return prepare(V, F)
+
+
+@pytest.fixture(scope="module")
+def serial(genus2):
+    return solve_bundles(genus2, K, "all", workers=1)
+
+
+def test_parallel_equals_serial_exactly(genus2, serial):
+    calls = []
+    par = solve_bundles(
+        genus2, K, "all", workers=2, progress=lambda i, n, chi: calls.append((i, n, chi))
+    )
+    assert genus2.beta == 4 and len(par.bundles) == 16
+    for a, b in zip(serial.bundles, par.bundles, strict=True):
+        assert a.chi == b.chi  # the order of the selection
+        assert np.array_equal(a.eigenvalues, b.eigenvalues)
+        assert np.array_equal(a.residuals, b.residuals)
+        assert np.array_equal(a.eigenvectors, b.eigenvectors)
+        assert np.array_equal(a.transition, b.transition)
+        assert (a.solver.factorization, a.solver.shift, a.solver.solves) == (
+            b.solver.factorization,
+            b.solver.shift,
+            b.solver.solves,
+        )
+    # once per bundle, in the parent, numbered in the order the bundles finished
+    assert sorted(c for _, _, c in calls) == sorted(b.chi for b in serial.bundles)
+    assert [i for i, _, _ in calls] == list(range(16)) and {n for _, n, _ in calls} == {16}
+
+
+def test_keep_eigenvectors_false_returns_none(genus2, serial):
+    lean = solve_bundles(genus2, K, "all", workers=2, keep_eigenvectors=False)
+    for a, b in zip(serial.bundles, lean.bundles, strict=True):
+        assert b.eigenvectors is None and b.solver.eigenvectors is None
+        assert np.array_equal(a.eigenvalues, b.eigenvalues)
+
+
+def test_warm_start_goes_to_its_bundle(genus2, serial):
+    seen = {}
+    real = spectra_mod.solve_bundle
+
+    def spy(problem, chi, *args, **kw):
+        b = real(problem, chi, *args, **kw)
+        # which start block this bundle got, sent back in a field the test does not need
+        return replace(b, transition=np.asarray(kw["X0"]))
+
+    spectra_mod.solve_bundle = spy
+    try:
+        warm = solve_bundles(genus2, K, "all", workers=2, warm_start=serial)
+    finally:
+        spectra_mod.solve_bundle = real
+    for a, b in zip(serial.bundles, warm.bundles, strict=True):
+        seen[b.chi] = np.array_equal(b.transition, a.eigenvectors)
+        assert np.allclose(a.eigenvalues, b.eigenvalues, rtol=1e-8)
+    assert all(seen.values())
+
+
+def test_workers_run_in_other_processes_with_one_blas_thread(genus2, monkeypatch):
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    real = spectra_mod.solve_bundle
+
+    def spy(problem, chi, *args, **kw):
+        b = real(problem, chi, *args, **kw)
+        threads = max([p["num_threads"] for p in threadpool_info()] or [1])
+        return replace(b, transition=np.array([os.getpid(), threads]))
+
+    monkeypatch.setattr(spectra_mod, "solve_bundle", spy)
+    with threadpool_limits(2):  # the workers limit themselves whatever the parent has
+        par = solve_bundles(genus2, K, ["0000", "1000", "0100", "1100"], workers=2)
+    pids = {int(b.transition[0]) for b in par.bundles}
+    assert os.getpid() not in pids and 1 <= len(pids) <= 2
+    assert all(int(b.transition[1]) == 1 for b in par.bundles)
+
+
+def test_worker_exception_is_raised_in_the_parent(genus2, monkeypatch):
+    real = spectra_mod.solve_bundle
+
+    def failing(problem, chi, *args, **kw):
+        if chi == "0110":
+            raise ValueError(f"cannot solve bundle {chi}")
+        return real(problem, chi, *args, **kw)
+
+    monkeypatch.setattr(spectra_mod, "solve_bundle", failing)
+    with pytest.raises(ValueError, match="cannot solve bundle 0110"):
+        solve_bundles(genus2, K, "all", workers=2)
+
+
+@pytest.mark.timeout(60)
+def test_killed_worker_is_a_clear_error_not_a_hang(genus2, monkeypatch):
+    import multiprocessing as mp
+
+    real = spectra_mod.solve_bundle
+
+    def killed(problem, chi, *args, **kw):
+        if chi == "0110":
+            os.kill(os.getpid(), signal.SIGKILL)  # as the out-of-memory killer would
+        return real(problem, chi, *args, **kw)
+
+    monkeypatch.setattr(spectra_mod, "solve_bundle", killed)
+    with pytest.raises(BundleWorkerError, match=r"worker process died \(SIGKILL\).*0110"):
+        solve_bundles(genus2, K, "all", workers=2)
+    for proc in mp.active_children():  # none left running (reaped: joined at once)
+        proc.join(timeout=10)
+        assert not proc.is_alive()
+
+
+def test_no_fork_falls_back_to_serial(genus2, serial, monkeypatch, caplog):
+    monkeypatch.setattr(spectra_mod, "_fork_context", lambda: (None, "no fork here"))
+    with caplog.at_level("WARNING", logger="descriptors.spectra"):
+        s = solve_bundles(genus2, K, ["0000", "1000"], workers=2)
+    assert "serially: no fork here" in caplog.text
+    assert np.array_equal(s.bundles[1].eigenvalues, serial.bundle("1000").eigenvalues)
+
+
+def test_check_workers():
+    assert check_workers(None, 1) == 1
+    assert check_workers(None, 16) == min(16, len(os.sched_getaffinity(0)))
+    assert check_workers(8, 3) == 3 and check_workers(2, 16) == 2
+    for bad in (0, -1, 1.5, "2", True):
+        with pytest.raises(ValueError, match="workers must be a positive integer"):
+            check_workers(bad, 4)
+
+
+def test_solve_bundles_rejects_bad_workers(genus2):
+    with pytest.raises(ValueError, match="workers must be a positive integer or None, got 0"):
+        solve_bundles(genus2, K, "trivial", workers=0)
+
+
+@pytest.fixture(scope="module")
+def torus_file(tmp_path_factory):
+    from experiments.shapes import torus_of_revolution
+
+    V, F = torus_of_revolution(1.0, 0.4, 16, 8)
+    path = tmp_path_factory.mktemp("mesh") / "torus.off"
+    igl.write_triangle_mesh(str(path), V, F)
+    return path
+
+
+@pytest.mark.parametrize("command", ["spectrum", "hks", "cycles"])
+@pytest.mark.parametrize("value", ["0", "-1", "x"])
+def test_bad_jobs_is_a_one_line_error(command, value, torus_file, tmp_path, capsys):
+    extra = ["--out", str(tmp_path / "h.csv")] if command == "hks" else []
+    assert main([command, str(torus_file), *extra, "--jobs", value]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and "--jobs" in err[0], err
+    assert "positive integer" in err[0]
+
+
+def test_spectrum_jobs_2_equals_jobs_1(torus_file, tmp_path):
+    import json
+
+    docs = []
+    for jobs in ("1", "2"):
+        out = tmp_path / f"s{jobs}.json"
+        args = ["spectrum", str(torus_file), "--k", "5", "--jobs", jobs, "--json", str(out)]
+        assert main(args) == 0
+        docs.append(json.loads(out.read_text()))
+    assert docs[0]["bundles"] == docs[1]["bundles"]
