@@ -338,25 +338,24 @@ def check_workers(workers: int | None, n_bundles: int) -> int:
     return int(max(1, min(workers, n_bundles)))
 
 
-def _solve_one(
-    problem: BundleProblem,
-    chi: str,
-    k: int,
-    shift: float | None,
-    factorization: str,
-    warm_start: Spectra | None,
-    keep_eigenvectors: bool,
-    eigen_options: dict,
-) -> BundleSpectrum:
-    """One bundle, with its warm start and without eigenvectors unless they are kept."""
-    opts = dict(eigen_options)
-    if warm_start is not None:
+def _solve_one(state: dict, chi: str) -> BundleSpectrum:
+    """One bundle, with its warm start, and without eigenvectors unless they are kept.
+
+    ``state`` holds the arguments of :func:`solve_bundles` shared by all bundles: ``problem``,
+    ``k``, ``shift``, ``factorization``, ``warm_start``, ``keep_eigenvectors`` and
+    ``eigen_options``.
+    """
+    opts = dict(state["eigen_options"])
+    warm = state["warm_start"]
+    if warm is not None:
         try:
-            opts["X0"] = warm_start.bundle(chi).eigenvectors
+            opts["X0"] = warm.bundle(chi).eigenvectors
         except KeyError:
             pass
-    b = solve_bundle(problem, chi, k, shift, factorization, **opts)
-    if not keep_eigenvectors:
+    b = solve_bundle(
+        state["problem"], chi, state["k"], state["shift"], state["factorization"], **opts
+    )
+    if not state["keep_eigenvectors"]:
         b = replace(b, eigenvectors=None, solver=replace(b.solver, eigenvectors=None))
     return b
 
@@ -367,8 +366,15 @@ _WORKER_STATE: dict | None = None
 
 
 def _init_worker(state: dict) -> None:
+    import signal
+
     global _WORKER_STATE
     _WORKER_STATE = state
+    # Ctrl-C reaches the whole process group: the parent handles it and terminates the
+    # workers; and a SIGTERM handler inherited from the parent (``index`` installs one) must
+    # not keep a worker alive when the parent stops it
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     from threadpoolctl import threadpool_limits
 
     # one BLAS thread per process: several workers on few cores would oversubscribe them
@@ -377,19 +383,9 @@ def _init_worker(state: dict) -> None:
 
 
 def _worker_solve(chi: str) -> BundleSpectrum:
-    st = _WORKER_STATE
-    if st is None:  # pragma: no cover - only reachable when misused outside the pool
+    if _WORKER_STATE is None:  # pragma: no cover - only reachable when misused outside the pool
         raise RuntimeError("bundle worker used without its initializer")
-    return _solve_one(
-        st["problem"],
-        chi,
-        st["k"],
-        st["shift"],
-        st["factorization"],
-        st["warm_start"],
-        st["keep_eigenvectors"],
-        st["eigen_options"],
-    )
+    return _solve_one(_WORKER_STATE, chi)
 
 
 def _fork_context() -> tuple[object | None, str | None]:
@@ -567,18 +563,7 @@ def solve_bundles(
         for i, chi in enumerate(chis):
             if progress is not None:
                 progress(i, len(chis), chi)
-            out.append(
-                _solve_one(
-                    problem,
-                    chi,
-                    k,
-                    shift,
-                    factorization,
-                    warm_start,
-                    keep_eigenvectors,
-                    eigen_options,
-                )
-            )
+            out.append(_solve_one(state, chi))
     else:
         log.info("solving %d bundles in %d processes", len(chis), n_workers)
         out = _solve_parallel(chis, n_workers, ctx, state, progress)

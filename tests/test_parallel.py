@@ -180,3 +180,32 @@ def test_spectrum_jobs_2_equals_jobs_1(torus_file, tmp_path):
         assert main(args) == 0
         docs.append(json.loads(out.read_text()))
     assert docs[0]["bundles"] == docs[1]["bundles"]
+
+
+@pytest.mark.timeout(120)
+def test_ctrl_c_stops_the_workers_quietly(tmp_path):
+    import subprocess
+    import sys
+    import time
+
+    V, F = genus_surface(2, 30, seed=0)
+    mesh = tmp_path / "g2.off"
+    igl.write_triangle_mesh(str(mesh), V, F)
+    cmd = [sys.executable, "-m", "bundledna.cli", "spectrum", str(mesh), "--k", "30"]
+    cmd += ["--jobs", "2", "--json", str(tmp_path / "out.json")]
+    # a session of its own: Ctrl-C in a terminal signals the whole process group
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    lines = []
+    for line in proc.stderr:  # wait until the workers are solving
+        lines.append(line)
+        if line.strip().startswith("bundle "):
+            break
+    time.sleep(0.3)
+    os.killpg(proc.pid, signal.SIGINT)
+    err = "".join(lines) + proc.stderr.read()
+    assert proc.wait(timeout=60) == 130, err
+    assert err.strip().splitlines()[-1] == "error: interrupted"
+    assert "Traceback" not in err
+    time.sleep(0.5)
+    with pytest.raises(ProcessLookupError):  # no worker of the group is left
+        os.killpg(proc.pid, 0)
