@@ -3,9 +3,9 @@
 Run ``python -m experiments.bench [--quick] [--reps N] [--out DIR]``. Every timed run is a
 fresh ``python -m experiments.bench.worker`` subprocess with ``OPENBLAS_NUM_THREADS=1``
 (also OMP/MKL); wall time is measured around the whole process and peak memory is that
-process's own high-water mark (VmHWM, read by the worker), identically for both tools. LaPy and bundledna
-runs alternate (their order swaps every repetition) and medians are reported, with ratios
-only between runs of the same invocation.
+process's own high-water mark (VmHWM, read by the worker), identically for both tools. LaPy
+and bundledna runs alternate (their order swaps every repetition) and medians are reported,
+with ratios only between runs of the same invocation.
 """
 
 from __future__ import annotations
@@ -428,8 +428,9 @@ def markdown(doc: dict) -> str:
         p = doc["parallel"]
         L += [
             "",
-            f"All bundles of {p['mesh']} with workers=2 threads: "
-            f"{_f(p.get('wall'))} s, {_f(p.get('rss'), '{:.0f}')} MiB "
+            f"All bundles of {p['mesh']} with workers=2 (forked processes): "
+            f"{_f(p.get('wall'))} s, parent {_f(p.get('rss'), '{:.0f}')} MiB, worker peak "
+            f"{_f(p.get('worker_rss'), '{:.0f}')} MiB (VmHWM) "
             f"(workers=1 in the table above: ratio to LaPy {_f(p.get('ratio'))} vs the table's).",
         ]
     if doc.get("warm"):
@@ -559,7 +560,7 @@ def main(argv=None) -> int:
         doc["compare"].append(compare(m, r, all_b, reps_all=args.reps_all))
         save()
     g = next(m for m in meshes if m["kind"] == "genus2" and m["size"] == big)
-    # parallel bundles (threads) on the target mesh
+    # parallel bundles (forked worker processes) on the target mesh
     gp = next(
         m for m in meshes if m["kind"] == "genus2" and m["size"] == sizes[-1 if args.quick else 2]
     )
@@ -568,7 +569,14 @@ def main(argv=None) -> int:
         for _ in range(args.reps_all)
     ]
     ge = next(e for e in doc["compare"] if e["mesh"] == gp["name"])
-    doc["parallel"] = {"mesh": gp["name"], "wall": median(pr, "wall"), "rss": median(pr, "rss_mib")}
+    for r in pr:
+        r["worker_rss"] = max(r["worker_hwm_mib"]) if r.get("worker_hwm_mib") else None
+    doc["parallel"] = {
+        "mesh": gp["name"],
+        "wall": median(pr, "wall"),
+        "rss": median(pr, "rss_mib"),
+        "worker_rss": median(pr, "worker_rss"),
+    }
     if doc["parallel"]["wall"] and ge.get("lapy_wall"):
         doc["parallel"]["ratio"] = doc["parallel"]["wall"] / ge["lapy_wall"]
     save()

@@ -60,8 +60,12 @@ def run_bundledna(task) -> dict:
     opts = {
         k: task[k] for k in ("method", "block", "ncv", "workers", "keep_eigenvectors") if k in task
     }
+    # serial unless asked: a task's timings should not depend on the machine's core count
+    opts.setdefault("workers", 1)
+    peaks = _ChildPeaks() if opts["workers"] != 1 else None
     s = solve_bundles(problem, task["k"], task.get("bundles", "trivial"), **opts)
     t2 = time.perf_counter()
+    worker_hwm, worker_cpu = peaks.stop() if peaks is not None else (None, None)
     out = {
         "eigenvalues": [b.eigenvalues.tolist() for b in s.bundles],
         "chis": [b.chi for b in s.bundles],
@@ -73,6 +77,8 @@ def run_bundledna(task) -> dict:
         "t_setup": t1 - t0,
         "t_solve": t2 - t1,
     }
+    if worker_hwm is not None:
+        out["worker_hwm_mib"], out["worker_cpu_s"] = worker_hwm, worker_cpu
     if task.get("warm"):
         # a deformation frame: bend slightly, same connectivity, generators and gauge
         from experiments.shapes import bend
@@ -121,14 +127,14 @@ def run_assembly(task) -> dict:
     }
 
 
-def _vm_hwm_mib() -> float | None:
-    """This process's peak RSS (VmHWM) in MiB.
+def _vm_hwm_mib(pid: int | str = "self") -> float | None:
+    """Peak RSS (VmHWM) of a process (default this one) in MiB; None when it cannot be read.
 
     Unlike ``ru_maxrss`` seen by the parent, it is not floored at the parent's RSS (Linux
     carries the pre-exec, forked-from-parent high-water mark into ``ru_maxrss``).
     """
     try:
-        with open("/proc/self/status") as f:
+        with open(f"/proc/{pid}/status") as f:
             for line in f:
                 if line.startswith("VmHWM:"):
                     return int(line.split()[1]) / 1024.0
@@ -137,11 +143,74 @@ def _vm_hwm_mib() -> float | None:
     return None
 
 
+def _child_pids() -> set[int]:
+    """Live child processes of this one, read from /proc without reaping them."""
+    import os
+    from pathlib import Path
+
+    pids: set[int] = set()
+    for task in Path(f"/proc/{os.getpid()}/task").glob("*/children"):
+        try:
+            pids.update(int(x) for x in task.read_text().split())
+        except OSError:
+            pass
+    return pids
+
+
+def _cpu_seconds(pid: int) -> float | None:
+    """User + system CPU time of a process from ``/proc/PID/stat``; None when it is gone."""
+    import os
+
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        # fields after the command name start at stat's 3rd field: utime, stime are 14, 15
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+class _ChildPeaks:
+    """VmHWM and CPU time of each child process (the bundle workers), polled while they live.
+
+    The high-water mark and the CPU time only grow and the pool's workers live until every
+    bundle is done, so the last reading of each is its total. CPU times show how the work was
+    shared whatever else runs on the machine.
+    """
+
+    def __init__(self, interval: float = 0.05):
+        import threading
+
+        self.peaks: dict[int, float] = {}
+        self.cpu: dict[int, float] = {}
+        self._interval = interval
+        self._done = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while not self._done.wait(self._interval):
+            for pid in _child_pids():
+                hwm, cpu = _vm_hwm_mib(pid), _cpu_seconds(pid)
+                if hwm is not None:
+                    self.peaks[pid] = max(hwm, self.peaks.get(pid, 0.0))
+                if cpu is not None:
+                    self.cpu[pid] = max(cpu, self.cpu.get(pid, 0.0))
+
+    def stop(self) -> tuple[list[float], list[float]]:
+        """Stop polling; peaks in MiB and CPU seconds, one per child seen, by pid."""
+        self._done.set()
+        self._thread.join()
+        pids = sorted(self.peaks)
+        return [self.peaks[p] for p in pids], [self.cpu.get(p, 0.0) for p in pids]
+
+
 def main() -> int:
     task = json.loads(sys.argv[1])
     fn = {"lapy": run_lapy, "bundledna": run_bundledna, "assembly": run_assembly}[task["tool"]]
     out = fn(task)
     out["t_in_process"] = time.perf_counter() - T_START
+    out["cpu_s"] = time.process_time()  # this process only, not its workers
     out["hwm_mib"] = _vm_hwm_mib()
     sys.stdout.write(json.dumps(out) + "\n")
     return 0
