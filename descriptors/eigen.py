@@ -189,7 +189,7 @@ def eigensolve(
         the block method, a column of the start block.
     ncv : int, optional
         Krylov basis size (ARPACK default ``max(2k + 1, 20)``; block default
-        ``2k + 4 block``).
+        ``2k + 8 block``).
     method : {"auto", "block", "arpack"}
         ``"auto"``: the block method, falling back to ARPACK if it does not converge.
     block : int
@@ -288,29 +288,28 @@ def _polish(A, B, lam, X, shift, fac):
     bad = np.flatnonzero(res > POLISH_RESIDUAL)
     if not bad.size:
         return lam, X, res
-    good = np.setdiff1d(np.arange(X.shape[1]), bad)
     Y = fac.solve(np.ascontiguousarray(BX[:, bad]))
-    Xg, BXg = X[:, good], BX[:, good]
-    for _ in range(2):
-        Y -= Xg @ (BXg.T @ Y)
+    for _ in range(2):  # B-orthogonal to the pairs that stay (no copy of them)
+        c = BX.T @ Y
+        c[bad] = 0.0
+        Y -= X @ c
     BY = B @ Y
     M = Y.T @ BY
     L = np.linalg.cholesky(0.5 * (M + M.T))
     Li = sla.solve_triangular(L, np.eye(L.shape[0]), lower=True).T
     Y, BY = Y @ Li, BY @ Li
-    AY = A @ Y
-    Z = np.hstack([Xg, Y])
-    AZ = np.hstack([AX[:, good], AY])
-    H = Z.T @ AZ
+    X[:, bad], AX[:, bad], BX[:, bad] = Y, A @ Y, BY
+    H = X.T @ AX
     mu, U = np.linalg.eigh(0.5 * (H + H.T))
-    X = Z @ U
-    res = _residual_norms(AZ @ U, np.hstack([BXg, BY]) @ U, mu, shift)
+    X, AX, BX = X @ U, AX @ U, BX @ U
+    res = _residual_norms(AX, BX, mu, shift)
     log.debug("polished %d eigenpairs; max residual %.1e", bad.size, res.max())
     return mu, X, res
 
 
 def _residual_norms(AX, BX, lam, shift) -> np.ndarray:
-    R = AX - BX * lam[None, :]
+    R = BX * lam[None, :]
+    np.subtract(AX, R, out=R)
     floor = max(abs(shift), 1e-8 * float(np.abs(lam).max(initial=0.0)))
     scale = np.maximum(np.abs(lam), floor) * np.linalg.norm(BX, axis=0)
     return np.linalg.norm(R, axis=0) / np.where(scale > 0, scale, 1.0)

@@ -73,7 +73,9 @@ def _chol_qr(
         # a b x b triangular inverse and one GEMM: cheaper than a triangular solve with n
         # right-hand sides, and as accurate at this size
         Li = dinv[:, None] * sla.solve_triangular(L, np.eye(b), lower=True, check_finite=False).T
-        Wn, BWn, R = W @ Li, BW @ Li, L.T * d[None, :]
+        # Wn F-ordered (it goes into the basis' columns), BWn C-ordered (the next solve's
+        # right-hand side)
+        Wn, BWn, R = (Li.T @ W.T).T, BW @ Li, L.T * d[None, :]
         if np.abs(Wn.T @ BWn - np.eye(b)).max() > 1e-12:  # ill-conditioned block: once more
             Wn, BWn, R2 = _chol_qr(Wn, B @ Wn, B, Q, rng)
             R = R2 @ R
@@ -123,7 +125,7 @@ def block_krylov_schur(
     block : int
         Right-hand sides per solve.
     ncv : int, optional
-        Largest basis size before a thick restart (default ``2k + 4 block``).
+        Largest basis size before a thick restart (default ``2k + 8 block``).
     tol : float
         A Ritz pair is converged when ``‖T x − θ x‖_B <= tol·θ``.
     maxiter : int, optional
@@ -158,7 +160,7 @@ def block_krylov_schur(
         m = max(1, b // 2)
         start[:, :m] = X0 @ rng.standard_normal((X0.shape[1], m))
     if ncv is None:
-        ncv = 2 * k + 4 * b
+        ncv = 2 * k + 8 * b
     ncv = min(n, max(ncv, k + 2 * b))
     if maxiter is None:
         maxiter = max(100, 40 * k // b)
