@@ -191,7 +191,8 @@ def eigensolve(
         Krylov basis size (ARPACK default ``max(2k + 1, 20)``; block default
         ``2k + 8 block``).
     method : {"auto", "block", "arpack"}
-        ``"auto"``: the block method, falling back to ARPACK if it does not converge.
+        ``"auto"``: the block method on a CHOLMOD factor (falling back to ARPACK if it does
+        not converge), ARPACK on a SuperLU factor.
     block : int
         Block size of the block method.
     X0 : (n, p) array, optional
@@ -236,7 +237,11 @@ def eigensolve(
     block = int(block)
     if block < 1:
         raise ValueError(f"block must be at least 1, got {block}")
-    if method in ("auto", "block") and k + 3 * block <= n:
+    # A CHOLMOD factor proves A − σB positive definite, so σ is below the spectrum and the
+    # wanted θ are the largest. SuperLU also factorizes indefinite matrices (a shift inside
+    # the spectrum, after CHOLMOD refused it): there "auto" keeps to ARPACK, the reference.
+    use_block = method == "block" or (method == "auto" and fac.kind == "cholmod")
+    if use_block and k + 3 * block <= n:
         attempts += 1
         if X0 is None and v0 is not None:
             X0 = np.asarray(v0, dtype=np.float64).reshape(n, 1)
@@ -252,8 +257,9 @@ def eigensolve(
                 maxiter=maxiter,
                 X0=X0,
             )
-            lam = shift + 1.0 / theta  # θ descending: λ ascending
-            lam, X, res = _polish(A, Bcsr, lam, X, shift, fac)
+            lam = shift + 1.0 / theta
+            idx = np.argsort(lam)
+            lam, X, res = _polish(A, Bcsr, lam[idx], X[:, idx], shift, fac)
             return _result(lam, X, res, shift, fac, attempts, "block", t_start)
         except KrylovError as exc:
             if method == "block":

@@ -112,7 +112,7 @@ def block_krylov_schur(
     X0: np.ndarray | None = None,
     seed: int = 0,
 ) -> tuple[np.ndarray, np.ndarray, int]:
-    """Largest ``k`` eigenpairs θ of T = solve∘B (self-adjoint in the B-inner product).
+    """The ``k`` eigenpairs of T = solve∘B (self-adjoint in the B-inner product) of largest |θ|.
 
     Parameters
     ----------
@@ -138,7 +138,7 @@ def block_krylov_schur(
 
     Returns
     -------
-    theta : (k,) array, descending
+    theta : (k,) array, by decreasing magnitude
     X : (n, k) array, B-orthonormal columns
     steps : int
         Block solves performed.
@@ -207,7 +207,9 @@ def block_krylov_schur(
         # Rayleigh–Ritz on the active part; locked pairs keep their θ.
         H = G[nl:ndone, nl:ndone]
         theta, Y = np.linalg.eigh(0.5 * (H + H.T))
-        theta, Y = theta[::-1], Y[:, ::-1]
+        # largest |θ|: the eigenvalues nearest σ, also when A − σB is indefinite
+        order = np.argsort(-np.abs(theta), kind="stable")
+        theta, Y = theta[order], Y[:, order]
         ka = k - nl
         res = np.linalg.norm(G[ndone:nq, nl:ndone] @ Y[:, :ka], axis=0)
         ok = res <= tol * np.abs(theta[:ka])
@@ -215,7 +217,7 @@ def block_krylov_schur(
         if nconv >= ka:
             X = np.hstack([Q[:, :nl], Q[:, nl:ndone] @ Y[:, :ka]])
             th = np.concatenate([np.diag(G)[:nl], theta[:ka]])
-            order = np.argsort(-th)
+            order = np.argsort(-np.abs(th), kind="stable")
             return th[order], X[:, order], steps
         if steps >= maxiter:
             raise KrylovError(
