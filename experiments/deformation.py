@@ -54,13 +54,14 @@ from scipy.spatial import cKDTree
 
 from descriptors.bundle import holonomy, vertex_signs
 from descriptors.spectra import BundleProblem, Spectra, load_mesh, prepare, solve_bundles
+from experiments.data import MESHES
 
 log = logging.getLogger(__name__)
 
 K_GRID = (5, 10, 20, 30)
 METRICS = ("euclidean", "log")
 DETECT = 3.0
-KITTEN = Path(__file__).resolve().parents[2] / "shared" / "data" / "meshes" / "kitten.off"
+KITTEN = MESHES / "kitten.off"
 
 
 # ---------------------------------------------------------------------------------------------

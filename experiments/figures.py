@@ -2,7 +2,7 @@
 
 - Fig. 7 (:func:`fig7_spectra`): all 16 bundle spectra of a genus-2 shape.
 - Fig. 9 (:func:`fig9_boundary`): Dirichlet vs Neumann on a surface with boundary
-  (``eight-hole.off`` from the shared meshes when present, else a genus-2 surface with a hole cut).
+  (``eight-hole.off`` from ``data/meshes`` when present, else a genus-2 surface with a hole cut).
 - Validation table (:func:`validation_table`): eigenvalue errors against the analytic spectra of
   the flat torus, cylinder, Klein bottle and Möbius strip, and against the 1-D Sturm–Liouville
   reference of the torus of revolution, for P1/P2/P3 at a few resolutions (CSV + Markdown).
@@ -27,10 +27,10 @@ import numpy as np
 import pandas as pd
 
 from descriptors.spectra import load_mesh, prepare, solve_bundles
+from experiments.data import MESHES
 from experiments.deformation import holonomies
 
 log = logging.getLogger(__name__)
-MESHES = Path(__file__).resolve().parents[2] / "shared" / "data" / "meshes"
 
 # Stated bounds of the validation table: max relative error over the first K_VALID eigenvalues
 # of every bundle at the finest resolution (flat shapes, exact geometry) and for the torus of

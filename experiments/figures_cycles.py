@@ -2,8 +2,9 @@
 
 Each ``fig_*`` function writes PNGs into ``out_dir`` and returns a dict of the raw numbers
 (eigenvalues, cycle lengths, classes), which :func:`main` also writes as ``cycles_figures.json``.
-Shared meshes are used when present (``../shared/data/meshes``); otherwise generated surfaces
-(a torus of revolution, and ``experiments.shapes.genus_surface`` for genus 2–4).
+The real meshes of ``data/meshes`` are used (see :mod:`experiments.data`); where one is
+missing, a generated surface stands in (a torus of revolution, and
+``experiments.shapes.genus_surface`` for genus 2–4).
 
 Usage: ``python -m experiments.figures_cycles OUT_DIR``.
 """
@@ -20,14 +21,14 @@ import numpy as np
 
 from descriptors.nodal import bundle_zero_set, geometry_aware_generators
 from descriptors.spectra import load_mesh, prepare, solve_bundles
+from experiments.data import MESHES
 
 from .render import render_panels
 
 log = logging.getLogger(__name__)
 
-MESHES = Path(__file__).resolve().parents[2] / "shared" / "data" / "meshes"
 
-# camera per shared mesh: (view (elev, azim), up axis)
+# camera per real mesh: (view (elev, azim), up axis)
 VIEWS = {
     "kitten.off": ((10.0, 150.0), "y"),  # from behind: the tail is the handle
     "eight.off": ((10.0, -80.0), "z"),
@@ -38,7 +39,7 @@ VIEWS = {
 
 
 def _mesh(name: str, genus_fallback: int | None = None):
-    """(label, V, F, view, up) of a shared mesh, or a generated stand-in."""
+    """(label, V, F, view, up) of a real mesh, or a generated stand-in."""
     path = MESHES / name
     if path.is_file():
         V, F = load_mesh(path)

@@ -5,7 +5,7 @@ be compared: where the active loop passes, the nontrivial HKS is lower ("cools d
 
     python -m experiments.figures_hks [OUT.png] [--mesh MESH]
 
-Default mesh: the shared kitten (genus 1), else a torus of revolution.
+Default mesh: the kitten of ``data/meshes`` (genus 1), else a torus of revolution.
 """
 
 from __future__ import annotations
@@ -18,13 +18,12 @@ import numpy as np
 
 from descriptors.heat import auto_times, spectra_hks
 from descriptors.spectra import load_mesh, prepare, solve_bundles
+from experiments.data import MESHES
 
 from .render import render_panels
 from .shapes import torus_of_revolution
 
 log = logging.getLogger(__name__)
-
-MESHES = Path(__file__).resolve().parents[2] / "shared" / "data" / "meshes"
 
 
 def hks_figure(

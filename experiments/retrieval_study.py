@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from experiments.data import MESHES
 from retrieval.evaluate import METRIC_NAMES, RECALL_LEVELS, evaluate_rankings
 
 log = logging.getLogger(__name__)
@@ -45,7 +46,6 @@ K_GRID = (5, 10, 20, 30)
 DISTANCES = ("euclidean", "log")
 DESCRIPTORS = ("baseline", "trivial", "pooled", "ranked")
 N_BOOT = 2000
-MESHES = Path(__file__).resolve().parents[2] / "shared" / "data" / "meshes"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -452,7 +452,7 @@ def write_shared_dataset(
     seed: int = 0,
     meshes: Path = MESHES,
 ) -> Path | None:
-    """Classes from the shared meshes: each mesh (decimated to ``target_faces``) is a class.
+    """Classes from the real meshes: each mesh (decimated to ``target_faces``) is a class.
 
     Members: the decimated mesh, remeshings, bends and noisy copies (kinds cycle as in
     :mod:`experiments.datasets`). Returns the manifest, or None when the folder is absent.
@@ -519,7 +519,7 @@ def write_shared_dataset(
 def main(
     out: str | os.PathLike, quick: bool = False, jobs: int = 2, seed: int = 0, shared: bool = True
 ) -> dict:
-    """The retrieval study on the generated dataset, and on the shared meshes when present."""
+    """The retrieval study on the generated dataset, and on the real meshes when present."""
     from experiments.datasets import write_dataset
 
     out = Path(out)

@@ -1,4 +1,4 @@
-"""Shared fixtures: the real meshes of ../shared (tests using them skip when absent)."""
+"""Shared fixtures: the real meshes of ``data/meshes`` (or of ``$BUNDLEDNA_MESHES``)."""
 
 from __future__ import annotations
 
@@ -7,27 +7,24 @@ from pathlib import Path
 
 import pytest
 
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+from experiments.data import MESHES
 
-# ../shared next to the checkout, or wherever BUNDLEDNA_MESHES points
-MESHES = Path(
-    os.environ.get(
-        "BUNDLEDNA_MESHES", Path(__file__).resolve().parents[2] / "shared" / "data" / "meshes"
-    )
-)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 @pytest.fixture(scope="session")
 def meshes_dir() -> Path:
-    """Folder of the shared real meshes; skips the test when it is not there."""
-    if not MESHES.is_dir():
-        pytest.skip("shared meshes not present")
+    """Folder of the real meshes (part of the repository, so never skipped)."""
     return MESHES
 
 
 def shared_mesh(name: str) -> Path:
-    """Path of one shared mesh, skipping the calling test when it is absent."""
+    """Path of one real mesh; fails the calling test when it is absent.
+
+    The meshes are part of the repository, so a missing one is a broken checkout (or a
+    ``BUNDLEDNA_MESHES`` folder without that file), never a reason to skip.
+    """
     path = MESHES / name
     if not path.is_file():
-        pytest.skip(f"shared mesh {name} not present")
+        pytest.fail(f"real mesh {name} not found in {MESHES} (set BUNDLEDNA_MESHES to override)")
     return path

@@ -33,7 +33,7 @@ def register(sub) -> None:
     p.add_argument(
         "--no-shared",
         action="store_true",
-        help="do not use ../shared/data/meshes even when present",
+        help="generated surfaces only: do not use the real meshes of data/meshes",
     )
     p.add_argument("--jobs", type=int, default=2, help="retrieval: indexing processes (default 2)")
     p.add_argument("--seed", type=int, default=0, help="dataset seed (default 0)")

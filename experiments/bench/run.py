@@ -22,11 +22,11 @@ from pathlib import Path
 import numpy as np
 
 from experiments.bench.meshes import SYNTHETIC, cache_mesh, synthetic
+from experiments.data import MESHES
 
 log = logging.getLogger("experiments.bench")
 
 REPO = Path(__file__).resolve().parents[2]
-MESHES = REPO.parent / "shared" / "data" / "meshes"
 K = 50
 
 
@@ -123,7 +123,7 @@ def make_meshes(out: Path, sizes: list[int]) -> list[dict]:
 
 def real_meshes(limit_vertices: int | None) -> list[dict]:
     if not MESHES.exists():
-        log.info("no shared meshes at %s; skipping real meshes", MESHES)
+        log.info("no real meshes at %s; skipping them", MESHES)
         return []
     from descriptors.mesh import read_mesh
 
@@ -510,7 +510,7 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="small sizes, 1 repetition")
     ap.add_argument("--reps", type=int, default=None, help="repetitions (default 3; quick 1)")
     ap.add_argument("--out", default=str(REPO / "bench"), help="output folder")
-    ap.add_argument("--no-real", action="store_true", help="skip the shared real meshes")
+    ap.add_argument("--no-real", action="store_true", help="skip the real meshes (data/meshes or $BUNDLEDNA_MESHES)")
     ap.add_argument(
         "--reps-largest",
         type=int,
