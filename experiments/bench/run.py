@@ -3,9 +3,9 @@
 Run ``python -m experiments.bench [--quick] [--reps N] [--out DIR]``. Every timed run is a
 fresh ``python -m experiments.bench.worker`` subprocess with ``OPENBLAS_NUM_THREADS=1``
 (also OMP/MKL); wall time is measured around the whole process and peak memory is that
-process's own high-water mark (VmHWM, read by the worker), identically for both tools. LaPy and bundledna
-runs alternate (their order swaps every repetition) and medians are reported, with ratios
-only between runs of the same invocation.
+process's own high-water mark (VmHWM, read by the worker), identically for both tools. LaPy
+and bundledna runs alternate (their order swaps every repetition) and medians are reported,
+with ratios only between runs of the same invocation.
 """
 
 from __future__ import annotations
@@ -510,7 +510,11 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="small sizes, 1 repetition")
     ap.add_argument("--reps", type=int, default=None, help="repetitions (default 3; quick 1)")
     ap.add_argument("--out", default=str(REPO / "bench"), help="output folder")
-    ap.add_argument("--no-real", action="store_true", help="skip the real meshes (data/meshes or $BUNDLEDNA_MESHES)")
+    ap.add_argument(
+        "--no-real",
+        action="store_true",
+        help="skip the real meshes (data/meshes or $BUNDLEDNA_MESHES)",
+    )
     ap.add_argument(
         "--reps-largest",
         type=int,
