@@ -68,6 +68,14 @@ def main(argv: list[str] | None = None) -> int:
         format="%(levelname)s: %(message)s",
         stream=sys.stderr,
     )
+    # what --weld merged belongs to the summary the user asked for, whatever the log level:
+    # its own handler prints it as a plain stderr line
+    weld_log = logging.getLogger("descriptors.weld")
+    weld_report = logging.StreamHandler(sys.stderr)
+    weld_report.setFormatter(logging.Formatter("%(message)s"))
+    weld_log.addHandler(weld_report)
+    weld_log.setLevel(logging.INFO)
+    weld_log.propagate = False
     try:
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
@@ -83,6 +91,8 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"internal error: {type(exc).__name__}: {_one_line(exc)}", file=sys.stderr)
         return 2
+    finally:
+        weld_log.removeHandler(weld_report)
 
 
 def _one_line(exc: BaseException) -> str:

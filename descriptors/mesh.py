@@ -646,10 +646,7 @@ def validate_mesh(
     ncomp, labels = face_components(F, len(V))
     if ncomp > 1:
         if not largest_component:
-            raise MeshError(
-                f"mesh has {ncomp} connected components; pass --largest-component "
-                "(largest_component=True) to keep the largest one"
-            )
+            raise MeshError(f"mesh has {ncomp} connected components{_weld_hint(V, F, lengths)}")
         keep_label = np.argmax(np.bincount(labels))
         keep = labels == keep_label
         log.info(
@@ -707,6 +704,21 @@ def validate_mesh(
             f,
         )
     return V, F, (None if lengths is None else L)
+
+
+def _weld_hint(V: np.ndarray, F: np.ndarray, lengths: np.ndarray | None) -> str:
+    """The advice of the several-components error: weld when vertices coincide."""
+    from .weld import coincident_vertices
+
+    advice = "pass --largest-component (largest_component=True) to keep the largest one"
+    # a soup or seam-split mesh falls apart only because its copies of a vertex are separate
+    n = 0 if lengths is not None else coincident_vertices(V, F)
+    if not n:
+        return f"; {advice}"
+    return (
+        f", and {n} of its {len(V)} vertices coincide with another vertex (a triangle soup, or "
+        f"vertices duplicated along seams): pass --weld (weld=True) to merge them, or {advice}"
+    )
 
 
 def face_components(F: np.ndarray, n_vertices: int) -> tuple[int, np.ndarray]:

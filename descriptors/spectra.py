@@ -16,9 +16,10 @@ import numpy as np
 
 from .eigen import DENSE_LIMIT, EigenResult, eigensolve
 from .fem import Discretization, discretize
-from .mesh import MeshInfo, edge_lengths, mesh_info, read_mesh, validate_mesh
+from .mesh import MeshInfo, display_path, edge_lengths, mesh_info, read_mesh, validate_mesh
 from .resources import check_memory
 from .topology import Generators, all_chis, edge_topology, parse_chi, transition_set, tree_cotree
+from .weld import weld_tolerance, weld_vertices
 
 log = logging.getLogger(__name__)
 
@@ -165,10 +166,18 @@ def parse_boundary_condition(bc: str | Sequence[str], n_loops: int) -> tuple[str
 
 
 def load_mesh(
-    path: str | os.PathLike, largest_component: bool = False
+    path: str | os.PathLike, largest_component: bool = False, weld: float | bool | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Read and validate a mesh file; see :func:`descriptors.mesh.validate_mesh`."""
+    """Read, optionally weld, and validate a mesh file.
+
+    See :func:`descriptors.mesh.validate_mesh`; ``weld`` (``True`` for the default tolerance,
+    or a fraction of the bounding-box diagonal) merges coincident vertices first, see
+    :func:`descriptors.weld.weld_vertices`.
+    """
     V, F = read_mesh(path)
+    if weld_tolerance(weld) is not None:
+        w = weld_vertices(V, F, weld_tolerance(weld), name=display_path(path))
+        V, F = w.V, w.F
     V, F, _ = validate_mesh(V, F, largest_component=largest_component)
     return V, F
 
@@ -182,6 +191,7 @@ def prepare(
     root: int | None = None,
     bc: str | Sequence[str] = "neumann",
     largest_component: bool = False,
+    weld: float | bool | None = None,
 ) -> BundleProblem:
     """Validate a mesh and build what all its bundles share.
 
@@ -202,11 +212,19 @@ def prepare(
         ``"neumann"``, ``"dirichlet"``, or one per boundary loop.
     largest_component : bool
         Keep the largest component instead of refusing several.
+    weld : bool or float, optional
+        Merge vertices closer than this fraction of the bounding-box diagonal first (``True``:
+        :data:`descriptors.weld.DEFAULT_WELD_TOLERANCE`); not with ``lengths``.
 
     Returns
     -------
     BundleProblem
     """
+    if weld_tolerance(weld) is not None:
+        if lengths is not None:
+            raise ValueError("weld cannot be combined with intrinsic edge lengths")
+        w = weld_vertices(V, F, weld_tolerance(weld))
+        V, F = w.V, w.F
     V, F, L = validate_mesh(V, F, lengths=lengths, largest_component=largest_component)
     if L is None:
         L = edge_lengths(V, F)

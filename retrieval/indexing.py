@@ -117,8 +117,10 @@ def compute_shape(key: str, path: str, params: dict) -> dict:
     """
     from threadpoolctl import threadpool_limits
 
+    from descriptors.mesh import read_mesh
     from descriptors.shape_dna import required_k, shape_dna
-    from descriptors.spectra import load_mesh, prepare, solve_bundles
+    from descriptors.spectra import prepare, solve_bundles
+    from descriptors.weld import weld_vertices
 
     p = IndexParams.from_dict(params)
     t0 = time.perf_counter()
@@ -126,7 +128,11 @@ def compute_shape(key: str, path: str, params: dict) -> dict:
         # one BLAS thread per worker: with several processes on few cores, more threads only
         # oversubscribe them (FACTS.md: ARPACK 3-10x slower)
         with threadpool_limits(1):
-            V, F = load_mesh(path, largest_component=p.largest_component)
+            V, F = read_mesh(path)
+            welded = None
+            if p.weld is not None:
+                welded = weld_vertices(V, F, p.weld, name=path)
+                V, F = welded.V, welded.F
             problem = prepare(
                 V,
                 F,
@@ -150,12 +156,17 @@ def compute_shape(key: str, path: str, params: dict) -> dict:
             ranked = shape_dna(spectra, form="ranked", **opts).values if multi else None
             main = shape_dna(spectra, form="pooled", **opts).values if multi else trivial
         info = problem.info
-        note = None
+        notes = []
+        if welded is not None and (welded.merged or welded.collapsed):
+            notes.append(
+                f"welded: {welded.merged} vertices merged, {welded.collapsed} faces dropped"
+            )
         if capped:
-            note = (
+            notes.append(
                 f"beta {beta} > max_beta {p.max_beta}: 2^{beta} bundles not computed, "
                 "trivial descriptor only"
             )
+        note = "; ".join(notes) or None
         row = {
             "beta": int(beta),
             "genus": info.genus,

@@ -24,7 +24,7 @@ from __future__ import annotations
 import logging
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
@@ -285,13 +285,25 @@ class ShapeIndex:
             doc["beta"] = int(beta)
         return doc
 
-    def descriptor_of(self, mesh: str | os.PathLike) -> tuple[np.ndarray, int]:
-        """Descriptor of a mesh file computed with the index's own parameters, and its β."""
+    def descriptor_of(
+        self, mesh: str | os.PathLike, weld: float | bool | None = None
+    ) -> tuple[np.ndarray, int]:
+        """Descriptor of a mesh file computed with the index's own parameters, and its β.
+
+        ``weld`` (``True`` or a tolerance) welds the query mesh even when the index's shapes
+        were not welded: welding changes the vertex list, not the surface, so the descriptor
+        stays comparable. ``None`` keeps the index's own setting.
+        """
+        from descriptors.weld import weld_tolerance
+
         from .indexing import compute_shape
 
         if self.params_ is None:
             raise QueryError("descriptor_of needs an index loaded from a folder")
-        res = compute_shape(str(mesh), str(mesh), self.params_.as_dict())
+        params = self.params_
+        if weld_tolerance(weld) is not None:
+            params = replace(params, weld=weld_tolerance(weld))
+        res = compute_shape(str(mesh), str(mesh), params.as_dict())
         if not res["ok"]:
             raise QueryError(f"{mesh}: {res['error']}")
         row = res["row"]
@@ -300,8 +312,10 @@ class ShapeIndex:
             value = row["descriptor_trivial"]
         return np.asarray(value), int(row["beta"])
 
-    def query(self, mesh: str | os.PathLike, top: int = 10) -> pd.DataFrame:
-        """Ranked neighbours of a mesh file.
+    def query(
+        self, mesh: str | os.PathLike, top: int = 10, weld: float | bool | None = None
+    ) -> pd.DataFrame:
+        """Ranked neighbours of a mesh file (``weld``: see :meth:`descriptor_of`).
 
         Returns
         -------
@@ -310,7 +324,7 @@ class ShapeIndex:
             ``same_beta`` (the result's β equals the query's), ``path``.
             The query's β is in ``.attrs["beta"]``.
         """
-        x, beta = self.descriptor_of(mesh)
+        x, beta = self.descriptor_of(mesh, weld)
         table = self.query_descriptor(x, beta, top)
         table.attrs["beta"] = beta
         return table
@@ -345,9 +359,11 @@ class ShapeIndex:
             }
         )
 
-    def query_document(self, mesh: str | os.PathLike, top: int = 10) -> dict:
+    def query_document(
+        self, mesh: str | os.PathLike, top: int = 10, weld: float | bool | None = None
+    ) -> dict:
         """The JSON document of ``bundledna query``."""
-        table = self.query(mesh, top)
+        table = self.query(mesh, top, weld)
         results = [
             {
                 "rank": int(r.rank),

@@ -121,6 +121,9 @@ class IndexParams:
         eigenproblems per shape would be too many).
     largest_component : bool
         Keep the largest component of multi-component meshes instead of failing.
+    weld : float or None
+        Merge vertices closer than this fraction of the bounding-box diagonal before anything
+        else (:func:`descriptors.weld.weld_vertices`); ``None``: no welding.
     """
 
     descriptor: str = "trivial"
@@ -132,9 +135,14 @@ class IndexParams:
     generators: str = "shortest"
     max_beta: int = 6
     largest_component: bool = False
+    weld: float | None = None
 
     def __post_init__(self):
         self._check_types()
+        if self.weld is not None:
+            from descriptors.weld import weld_tolerance
+
+            weld_tolerance(self.weld)  # a negative or non-finite value is a ValueError
         if self.descriptor not in DESCRIPTORS:
             raise ValueError(
                 f"unknown descriptor {self.descriptor!r}; choose from {', '.join(DESCRIPTORS)}"
@@ -168,6 +176,8 @@ class IndexParams:
                 ok = isinstance(v, numbers.Integral) and not isinstance(v, bool)
             elif f.type == "bool":
                 ok = isinstance(v, bool)
+            elif f.type == "float | None":
+                ok = v is None or (isinstance(v, numbers.Real) and not isinstance(v, bool))
             else:
                 ok = isinstance(v, str)
             if not ok:

@@ -2,9 +2,36 @@
 
 from __future__ import annotations
 
+import argparse
+
+from descriptors.weld import DEFAULT_WELD_TOLERANCE, weld_tolerance
+
+
+def _tolerance(text: str) -> float:
+    """argparse ``type`` of ``--weld``: a usage error (exit 1, one line) on bad input."""
+    try:
+        return weld_tolerance(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def add_weld_option(p, what: str = "the mesh") -> None:
+    """``--weld [TOL]``: merge coincident vertices before anything else."""
+    p.add_argument(
+        "--weld",
+        nargs="?",
+        const=DEFAULT_WELD_TOLERANCE,
+        default=None,
+        type=_tolerance,
+        metavar="TOL",
+        help=f"merge the vertices of {what} closer than TOL times the bounding-box diagonal "
+        "(triangle soups, vertices duplicated along UV seams) and drop the faces that collapse; "
+        f"TOL defaults to {DEFAULT_WELD_TOLERANCE:g}, 0 merges exact duplicates only",
+    )
+
 
 def add_mesh_options(p) -> None:
-    """``--generators`` and ``--largest-component``: how a mesh is prepared."""
+    """``--generators``, ``--largest-component`` and ``--weld``: how a mesh is prepared."""
     p.add_argument(
         "--generators",
         choices=("shortest", "bfs"),
@@ -16,6 +43,7 @@ def add_mesh_options(p) -> None:
         action="store_true",
         help="keep the largest connected component instead of refusing several",
     )
+    add_weld_option(p)
 
 
 def add_descriptor_options(p, verb: str) -> None:

@@ -79,7 +79,7 @@ def run(args) -> int:
     if args.max_bundles < 0:
         raise ValueError(f"--max-bundles must be >= 0, got {args.max_bundles}")
     t0 = time.perf_counter()
-    V, F = load_mesh(args.mesh, largest_component=args.largest_component)
+    V, F = load_mesh(args.mesh, largest_component=args.largest_component, weld=args.weld)
     problem = prepare(V, F, order=args.order, generators=args.generators, bc=args.bc)
     info = problem.info
     if info.beta == 0:

@@ -197,7 +197,7 @@ def run(args) -> int:
     ext = _check_args(args)
     times = _parse_times(args.times) if args.times is not None else None
     t0 = time.perf_counter()
-    V, F = load_mesh(args.mesh, largest_component=args.largest_component)
+    V, F = load_mesh(args.mesh, largest_component=args.largest_component, weld=args.weld)
     problem = prepare(V, F, order=args.order, generators=args.generators)
     info = problem.info
     chis = select_bundles(args.bundle, info.beta, MAX_ALL_BETA)

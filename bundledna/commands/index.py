@@ -11,6 +11,7 @@ import signal
 import sys
 
 from ..output import write_json
+from .common import add_weld_option
 
 
 def register(sub) -> None:
@@ -52,6 +53,7 @@ def register(sub) -> None:
         action="store_true",
         help="keep the largest component of multi-component meshes",
     )
+    add_weld_option(p, "every mesh")
     p.add_argument(
         "--jobs",
         type=int,
@@ -99,6 +101,7 @@ def run(args) -> int:
         normalization=args.normalization,
         max_beta=args.max_beta,
         largest_component=args.largest_component,
+        weld=args.weld,
     )
     bar = None
 

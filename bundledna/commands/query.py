@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 
 from ..output import write_json
-from .common import add_descriptor_options
+from .common import add_descriptor_options, add_weld_option
 
 
 def register(sub) -> None:
@@ -20,6 +20,7 @@ def register(sub) -> None:
     p.add_argument("mesh", metavar="MESH", help="query mesh file")
     p.add_argument("--top", type=int, default=10, help="number of results (default 10)")
     add_descriptor_options(p, "search")
+    add_weld_option(p, "the query mesh (default: as the index's shapes were)")
     p.add_argument(
         "--json",
         metavar="OUT",
@@ -35,7 +36,7 @@ def run(args) -> int:
     if args.top < 1:
         raise ValueError(f"--top must be positive, got {args.top}")
     index = ShapeIndex.load(args.index, descriptor=args.descriptor, metric=args.metric)
-    doc = index.query_document(args.mesh, args.top)
+    doc = index.query_document(args.mesh, args.top, weld=args.weld)
     beta = doc["descriptor"]["beta"]
     lines = [
         f"query {args.mesh} (beta {beta}) in {args.index} [{index.descriptor_}]",

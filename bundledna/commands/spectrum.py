@@ -53,7 +53,7 @@ def run(args) -> int:
     if args.k < 1:
         raise ValueError(f"--k must be positive, got {args.k}")
     t0 = time.perf_counter()
-    V, F = load_mesh(args.mesh, largest_component=args.largest_component)
+    V, F = load_mesh(args.mesh, largest_component=args.largest_component, weld=args.weld)
     problem = prepare(V, F, order=args.order, generators=args.generators, bc=args.bc)
     info = problem.info
     max_beta = MAX_ALL_BETA if args.max_beta is None else args.max_beta
