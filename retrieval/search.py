@@ -17,6 +17,15 @@ Each result says whether it is a same-β match (``same_beta``), and its ``distan
 that ranked it (full descriptor or trivial block). With ``group_by_beta=False`` (the default for
 the trivial descriptor, whose length does not depend on β) there is a single group: classic
 Shape-DNA compares shapes of every topology, and the ``beta`` column shows what was mixed.
+
+Distance
+--------
+Stored descriptors are searched with :data:`DEFAULT_METRIC` (``"log"``: Euclidean distance of
+the logarithms) unless told otherwise: the retrieval study's cross-validation selects it for
+every descriptor (numbers in ``docs/retrieval.md``). Eigenvalues grow like k, so on the values
+themselves the last few dominate the Euclidean distance; their logarithms weigh every band
+alike. The bare constructor keeps ``"euclidean"``: it takes any vectors, and logarithms need
+positive ones.
 """
 
 from __future__ import annotations
@@ -35,6 +44,8 @@ from descriptors.shape_dna import METRICS, transform
 from .store import IndexParams, IndexStore, IndexStoreError
 
 log = logging.getLogger(__name__)
+
+DEFAULT_METRIC = "log"
 
 # column of the shapes table for each descriptor choice
 DESCRIPTOR_COLUMNS = {
@@ -226,7 +237,7 @@ class ShapeIndex:
         cls,
         folder: str | os.PathLike,
         descriptor: str | None = None,
-        metric: str = "euclidean",
+        metric: str = DEFAULT_METRIC,
         group_by_beta: bool | None = None,
     ) -> ShapeIndex:
         """Load an index folder written by :func:`retrieval.indexing.build_index`.
@@ -237,7 +248,9 @@ class ShapeIndex:
         descriptor : {"trivial", "multi", "ranked"}, optional
             Which stored descriptor to search (default: the index's own; ``multi``/``ranked``
             need an index built with ``descriptor="multi"``).
-        metric : {"euclidean", "log"}
+        metric : {"log", "euclidean"}
+            Default :data:`DEFAULT_METRIC` (``"log"``), the distance the retrieval study
+            selects.
         group_by_beta : bool, optional
             Default: True for multi-bundle descriptors, False for the trivial one.
         """
@@ -405,7 +418,7 @@ def _check_shapes(path, shapes: pd.DataFrame, col: pd.Series, k: int) -> None:
 
 
 def load_index(
-    folder: str | os.PathLike, descriptor: str | None = None, metric: str = "euclidean"
+    folder: str | os.PathLike, descriptor: str | None = None, metric: str = DEFAULT_METRIC
 ) -> ShapeIndex:
     """Shorthand for :meth:`ShapeIndex.load`."""
     return ShapeIndex.load(folder, descriptor=descriptor, metric=metric)

@@ -99,6 +99,7 @@ def test_query_command_json(variants, tmp_path, capsys):
     doc = json.loads(out.read_text())
     assert set(doc) >= {"query", "descriptor", "results"}
     assert doc["descriptor"]["k"] == 10 and doc["descriptor"]["beta"] == 2
+    assert doc["descriptor"]["metric"] == "log"  # the distance the retrieval study selects
     r = doc["results"]
     assert [x["rank"] for x in r] == list(range(1, 9))
     assert set(r[0]) >= {"rank", "id", "path", "label", "distance"}
@@ -124,4 +125,10 @@ def test_evaluate_command_json_and_plot(variants, tmp_path):
     # each class is two slightly different shapes: their nearest neighbour is each other
     assert doc["metrics"]["NN"] == 1.0 and doc["metrics"]["mAP"] == 1.0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert doc["descriptor"]["metric"] == "log"
+    eu = tmp_path / "eu.json"
+    assert (
+        main(["evaluate", str(variants / "idx"), "--metric", "euclidean", "--json", str(eu)]) == 0
+    )
+    assert json.loads(eu.read_text())["descriptor"]["metric"] == "euclidean"
     assert main(["evaluate", str(tmp_path / "nothing")]) == 1

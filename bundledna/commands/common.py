@@ -56,7 +56,8 @@ def add_descriptor_options(p, verb: str) -> None:
     )
     p.add_argument(
         "--metric",
-        choices=("euclidean", "log"),
-        default="euclidean",
-        help="distance on the values or on their logarithms (default euclidean)",
+        choices=("log", "euclidean"),
+        default=None,
+        help="distance on the logarithms of the values or on the values (default log, the "
+        "distance the retrieval study selects; see docs/retrieval.md)",
     )

@@ -28,9 +28,10 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from retrieval.evaluate import METRIC_NAMES, evaluate_index, plot_precision_recall
-    from retrieval.search import ShapeIndex
+    from retrieval.search import DEFAULT_METRIC, ShapeIndex
 
-    index = ShapeIndex.load(args.index, descriptor=args.descriptor, metric=args.metric)
+    metric = args.metric or DEFAULT_METRIC
+    index = ShapeIndex.load(args.index, descriptor=args.descriptor, metric=metric)
     ev = evaluate_index(index)
     doc = ev.as_dict(str(args.index), index.describe())
     write_json(doc, args.json)

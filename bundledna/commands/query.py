@@ -31,11 +31,12 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from retrieval.search import ShapeIndex
+    from retrieval.search import DEFAULT_METRIC, ShapeIndex
 
     if args.top < 1:
         raise ValueError(f"--top must be positive, got {args.top}")
-    index = ShapeIndex.load(args.index, descriptor=args.descriptor, metric=args.metric)
+    metric = args.metric or DEFAULT_METRIC
+    index = ShapeIndex.load(args.index, descriptor=args.descriptor, metric=metric)
     doc = index.query_document(args.mesh, args.top, weld=args.weld)
     beta = doc["descriptor"]["beta"]
     lines = [
