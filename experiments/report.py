@@ -383,8 +383,9 @@ def build_report(
 ) -> Path:
     """Write ``root/report.html`` from the experiment outputs found below ``root``.
 
-    Looks for ``retrieval/*_retrieval.json``, ``deformation/*.json`` (the case documents) and
-    ``figures/validation.json`` and ``figures/fig*.png``. Images are linked by relative paths.
+    Looks for ``retrieval/*_retrieval.json``, ``deformation/*.json`` (the case documents),
+    ``real/real_meshes.json``, ``figures/validation.json`` and ``figures/fig*.png``. Images are
+    linked by relative paths.
     """
     root = Path(root)
     parts = [
@@ -411,6 +412,12 @@ def build_report(
         )
         for p in dfm:
             parts.append(deformation_section(root, p.parent, json.loads(p.read_text())))
+    real = root / "real" / "real_meshes.json"
+    if real.is_file():
+        from experiments.real_meshes import real_meshes_section
+
+        parts.append("<h2>Real meshes: every bundle's spectrum, and welding</h2>")
+        parts.append(real_meshes_section(root, real.parent, json.loads(real.read_text())))
     val = root / "figures" / "validation.json"
     if val.is_file():
         parts.append("<h2>Validation against analytic and 1-D reference spectra</h2>")

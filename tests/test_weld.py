@@ -18,53 +18,11 @@ from descriptors.weld import (
     weld_vertices,
 )
 from experiments.data import DEFAULT_MESHES
+from experiments.real_meshes import max_relative_difference, seam_split, soup
 from experiments.shapes import torus_of_revolution
 from tests.conftest import shared_mesh
 
 K = 12
-
-
-def soup(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Three fresh vertices per face."""
-    return V[F].reshape(-1, 3), np.arange(3 * len(F), dtype=np.int64).reshape(-1, 3)
-
-
-def seam_split(V: np.ndarray, F: np.ndarray, axis: int = 0) -> tuple[np.ndarray, np.ndarray, int]:
-    """Duplicate the vertices along the plane through the median (as UV seams do).
-
-    Faces whose centroid lies beyond the plane use appended copies of the vertices they share
-    with faces on the other side; the original vertices keep their numbers.
-    """
-    side = V[F, axis].mean(axis=1) > np.median(V[:, axis])
-    plus = np.zeros(len(V), bool)
-    plus[F[side].ravel()] = True
-    minus = np.zeros(len(V), bool)
-    minus[F[~side].ravel()] = True
-    cut = np.flatnonzero(plus & minus)
-    copy = np.arange(len(V))
-    copy[cut] = len(V) + np.arange(len(cut))
-    G = F.copy()
-    G[side] = copy[F[side]]
-    return np.vstack([V, V[cut]]), G, len(cut)
-
-
-def max_relative_difference(spectra, reference) -> float:
-    """Largest relative eigenvalue difference, bundles matched by their spectra.
-
-    Bundle labels χ depend on the generators, which depend on the vertex numbering, so the
-    bundles are paired by the spectra themselves. The trivial bundle's λ_0 (zero up to rounding)
-    is compared relative to its λ_1.
-    """
-    worst = 0.0
-    left = list(spectra.bundles)
-    for b in reference.bundles:
-        ref = np.asarray(b.eigenvalues)
-        scale = np.maximum(np.abs(ref), ref[1] if b.trivial else 0.0)
-        errs = [float(np.max(np.abs(np.asarray(a.eigenvalues) - ref) / scale)) for a in left]
-        j = int(np.argmin(errs))
-        worst = max(worst, errs[j])
-        left.pop(j)
-    return worst
 
 
 @pytest.fixture(scope="module")
@@ -142,7 +100,8 @@ def test_kitten_soup_welds_back_to_the_kitten(kitten):
 
 def test_seam_split_kitten_welds_back_to_the_same_arrays(kitten):
     V, F, ref = kitten
-    S, G, n = seam_split(V, F)
+    S, G = seam_split(V, F)
+    n = len(S) - len(V)
     with pytest.raises(MeshError, match="2 connected components.*coincide.*--weld"):
         prepare(S, G)
     assert coincident_vertices(S, G) == n > 0

@@ -1,9 +1,10 @@
-"""``bundledna demo --out DIR``: the main job on shapes the project generates itself.
+"""``bundledna demo --out DIR``: the main job on generated shapes and on the real meshes.
 
 Generates a small labelled dataset, indexes it in parallel, runs the retrieval study and the
-deformation-sensitivity experiment at a reduced size, the validation table and Figs. 7 and 9,
-and writes
-``DIR/report.html`` (one page: tables, figures, and sentences generated from the numbers).
+deformation-sensitivity experiment at a reduced size (two generated surfaces and the kitten's
+tail), the spectra of every bundle on the real meshes of ``data/meshes`` with the weld check,
+the validation table and Figs. 7 and 9, and writes ``DIR/report.html`` (one page: tables,
+figures, and sentences generated from the numbers).
 """
 
 from __future__ import annotations
@@ -20,8 +21,9 @@ def register(sub) -> None:
         help="run the main job on a generated dataset and write DIR/report.html",
         description="Generate a labelled dataset, index it in parallel, run the retrieval study "
         "(libigl baseline vs trivial vs multi-bundle Shape-DNA), the deformation-sensitivity "
-        "experiment and the validation table at a reduced size (a few minutes on 2 cores), and "
-        "write DIR/report.html. Progress on stderr.",
+        "experiment (generated surfaces and the kitten's tail), the spectra of all bundles on "
+        "the real meshes of data/meshes and the validation table at a reduced size (a few "
+        "minutes on 2 cores), and write DIR/report.html. Progress on stderr.",
     )
     p.add_argument("--out", default="demo-output", help="output folder (default demo-output)")
     p.add_argument("--jobs", type=int, default=2, help="indexing processes (default 2)")
@@ -32,8 +34,8 @@ def register(sub) -> None:
     p.add_argument(
         "--tiny",
         action="store_true",
-        help="smallest run (for tests): two torus classes, genus 1 only, 4 frames, "
-        "no validation table",
+        help="smallest run (for tests): two torus classes, genus 1 only, 4 frames, two real "
+        "meshes, no validation table",
     )
     p.set_defaults(func=run)
 
@@ -47,7 +49,7 @@ def run(args) -> int:
         raise ValueError(f"--jobs must be positive or -1, got {args.jobs}")
     if args.frames < 2:
         raise ValueError(f"--frames must be at least 2, got {args.frames}")
-    from experiments import retrieval_study
+    from experiments import real_meshes, retrieval_study
     from experiments.datasets import write_dataset
     from experiments.figures import fig7_spectra, fig9_boundary, validation_table
     from experiments.report import build_report, write_json
@@ -84,6 +86,15 @@ def run(args) -> int:
     frames = 4 if args.tiny else args.frames
     _run_deformation(out / "deformation", frames, tiny=args.tiny)
     timings["deformation"] = time.perf_counter() - t
+    t = time.perf_counter()
+    _say("demo: spectra of every bundle on the real meshes, and the weld check")
+    real_meshes.run(
+        out / "real",
+        names=real_meshes.TINY_MESHES if args.tiny else real_meshes.DEMO_MESHES,
+        k=6 if args.tiny else 10,
+        progress=_say,
+    )
+    timings["real meshes"] = time.perf_counter() - t
     if not args.tiny:
         t = time.perf_counter()
         validation_table(out / "figures", quick=True)
@@ -120,13 +131,17 @@ def _run_deformation(out: Path, frames: int, tiny: bool) -> None:
         cases = [D.genus_case(1, 12)]
         cfg = dict(k=10, n_noise=6, n_remesh=2)
     else:
-        cases = [D.genus_case(1, 16), D.genus_case(2, 12)]
+        cases = [D.genus_case(1, 16), D.genus_case(2, 12), D.kitten_case()]
         cfg = dict(k=20, n_noise=20, n_remesh=10)
     for case in cases:
+        # the kitten (10k vertices) costs ~1.4 s per spectra set: fewer frames and draws
+        kitten = case.name == "kitten"
+        n = min(frames, 10) if kitten else frames
+        case_cfg = dict(cfg, n_noise=8, n_remesh=3) if kitten else cfg
         params = {
             "case": case.name,
             "description": case.description,
-            "frames": frames,
+            "frames": n,
             "demo": True,
             "tiny": tiny,
             "noise_sigma": 0.1,
@@ -136,10 +151,10 @@ def _run_deformation(out: Path, frames: int, tiny: bool) -> None:
             "metrics": list(D.METRICS),
             "detect": D.DETECT,
             "vertices": int(len(case.V)),
-            **cfg,
+            **case_cfg,
         }
-        _say(f"deformation {case.name}: {len(case.V)} vertices, {frames} frames")
-        res = D.run_case(case, n_frames=frames, progress=None, **cfg)
+        _say(f"deformation {case.name}: {len(case.V)} vertices, {n} frames")
+        res = D.run_case(case, n_frames=n, progress=None, **case_cfg)
         doc = D.write_outputs(res, out, params, case=case)
         v = doc["verdict"]
         _say(
