@@ -17,6 +17,15 @@ Each result says whether it is a same-β match (``same_beta``), and its ``distan
 that ranked it (full descriptor or trivial block). With ``group_by_beta=False`` (the default for
 the trivial descriptor, whose length does not depend on β) there is a single group: classic
 Shape-DNA compares shapes of every topology, and the ``beta`` column shows what was mixed.
+
+Distance
+--------
+Stored descriptors are searched with :data:`DEFAULT_METRIC` (``"log"``: Euclidean distance of
+the logarithms) unless told otherwise: the retrieval study's cross-validation selects it for
+every descriptor (numbers in ``docs/retrieval.md``). Eigenvalues grow like k, so on the values
+themselves the last few dominate the Euclidean distance; their logarithms weigh every band
+alike. The bare constructor keeps ``"euclidean"``: it takes any vectors, and logarithms need
+positive ones.
 """
 
 from __future__ import annotations
@@ -24,7 +33,7 @@ from __future__ import annotations
 import logging
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
@@ -35,6 +44,8 @@ from descriptors.shape_dna import METRICS, transform
 from .store import IndexParams, IndexStore, IndexStoreError
 
 log = logging.getLogger(__name__)
+
+DEFAULT_METRIC = "log"
 
 # column of the shapes table for each descriptor choice
 DESCRIPTOR_COLUMNS = {
@@ -226,7 +237,7 @@ class ShapeIndex:
         cls,
         folder: str | os.PathLike,
         descriptor: str | None = None,
-        metric: str = "euclidean",
+        metric: str = DEFAULT_METRIC,
         group_by_beta: bool | None = None,
     ) -> ShapeIndex:
         """Load an index folder written by :func:`retrieval.indexing.build_index`.
@@ -237,7 +248,9 @@ class ShapeIndex:
         descriptor : {"trivial", "multi", "ranked"}, optional
             Which stored descriptor to search (default: the index's own; ``multi``/``ranked``
             need an index built with ``descriptor="multi"``).
-        metric : {"euclidean", "log"}
+        metric : {"log", "euclidean"}
+            Default :data:`DEFAULT_METRIC` (``"log"``), the distance the retrieval study
+            selects.
         group_by_beta : bool, optional
             Default: True for multi-bundle descriptors, False for the trivial one.
         """
@@ -285,13 +298,25 @@ class ShapeIndex:
             doc["beta"] = int(beta)
         return doc
 
-    def descriptor_of(self, mesh: str | os.PathLike) -> tuple[np.ndarray, int]:
-        """Descriptor of a mesh file computed with the index's own parameters, and its β."""
+    def descriptor_of(
+        self, mesh: str | os.PathLike, weld: float | bool | None = None
+    ) -> tuple[np.ndarray, int]:
+        """Descriptor of a mesh file computed with the index's own parameters, and its β.
+
+        ``weld`` (``True`` or a tolerance) welds the query mesh even when the index's shapes
+        were not welded: welding changes the vertex list, not the surface, so the descriptor
+        stays comparable. ``None`` keeps the index's own setting.
+        """
+        from descriptors.weld import weld_tolerance
+
         from .indexing import compute_shape
 
         if self.params_ is None:
             raise QueryError("descriptor_of needs an index loaded from a folder")
-        res = compute_shape(str(mesh), str(mesh), self.params_.as_dict())
+        params = self.params_
+        if weld_tolerance(weld) is not None:
+            params = replace(params, weld=weld_tolerance(weld))
+        res = compute_shape(str(mesh), str(mesh), params.as_dict())
         if not res["ok"]:
             raise QueryError(f"{mesh}: {res['error']}")
         row = res["row"]
@@ -300,8 +325,10 @@ class ShapeIndex:
             value = row["descriptor_trivial"]
         return np.asarray(value), int(row["beta"])
 
-    def query(self, mesh: str | os.PathLike, top: int = 10) -> pd.DataFrame:
-        """Ranked neighbours of a mesh file.
+    def query(
+        self, mesh: str | os.PathLike, top: int = 10, weld: float | bool | None = None
+    ) -> pd.DataFrame:
+        """Ranked neighbours of a mesh file (``weld``: see :meth:`descriptor_of`).
 
         Returns
         -------
@@ -310,7 +337,7 @@ class ShapeIndex:
             ``same_beta`` (the result's β equals the query's), ``path``.
             The query's β is in ``.attrs["beta"]``.
         """
-        x, beta = self.descriptor_of(mesh)
+        x, beta = self.descriptor_of(mesh, weld)
         table = self.query_descriptor(x, beta, top)
         table.attrs["beta"] = beta
         return table
@@ -345,9 +372,11 @@ class ShapeIndex:
             }
         )
 
-    def query_document(self, mesh: str | os.PathLike, top: int = 10) -> dict:
+    def query_document(
+        self, mesh: str | os.PathLike, top: int = 10, weld: float | bool | None = None
+    ) -> dict:
         """The JSON document of ``bundledna query``."""
-        table = self.query(mesh, top)
+        table = self.query(mesh, top, weld)
         results = [
             {
                 "rank": int(r.rank),
@@ -389,7 +418,7 @@ def _check_shapes(path, shapes: pd.DataFrame, col: pd.Series, k: int) -> None:
 
 
 def load_index(
-    folder: str | os.PathLike, descriptor: str | None = None, metric: str = "euclidean"
+    folder: str | os.PathLike, descriptor: str | None = None, metric: str = DEFAULT_METRIC
 ) -> ShapeIndex:
     """Shorthand for :meth:`ShapeIndex.load`."""
     return ShapeIndex.load(folder, descriptor=descriptor, metric=metric)
