@@ -121,9 +121,10 @@ def test_killed_worker_is_a_clear_error_not_a_hang(genus2, monkeypatch):
         return real(problem, chi, *args, **kw)
 
     monkeypatch.setattr(spectra_mod, "solve_bundle", killed)
+    before = set(mp.active_children())  # e.g. joblib's workers kept by earlier tests
     with pytest.raises(BundleWorkerError, match=r"worker process died \(SIGKILL\).*0110"):
         solve_bundles(genus2, K, "all", workers=2)
-    for proc in mp.active_children():  # none left running (reaped: joined at once)
+    for proc in set(mp.active_children()) - before:  # none of ours left running
         proc.join(timeout=10)
         assert not proc.is_alive()
 

@@ -206,8 +206,9 @@ def variants(mesh: dict, reps: int) -> list[dict]:
     base = {"tool": "bundledna", "mesh": mesh["path"], "k": K, "bundles": chi}
     cases = [
         ("ARPACK shift-invert (eigsh, ncv=2k+1)", {"method": "arpack"}),
-        ("block Krylov-Schur b=8, ncv=5k (default)", {"method": "block", "block": 8}),
-        ("block Krylov-Schur b=8, ncv=2.5k", {"method": "block", "block": 8, "ncv": 125}),
+        ("block Krylov-Schur b=8, ncv=2k+8b (default)", {"method": "block", "block": 8}),
+        ("block Krylov-Schur b=8, ncv=2k+4b", {"method": "block", "block": 8, "ncv": 132}),
+        ("block Krylov-Schur b=16, ncv=2k+8b", {"method": "block", "block": 16, "ncv": 228}),
     ]
     out = []
     rows = {name: [] for name, _ in cases}
@@ -411,6 +412,12 @@ def markdown(doc: dict) -> str:
         f"Machine: {os.cpu_count()} cores. "
         f"Run took {doc['duration_s'] / 60:.1f} min. Command: `{doc['command']}`.",
         "",
+    ]
+    if doc.get("targets"):
+        from experiments.bench.targets import markdown as targets_markdown
+
+        L += [targets_markdown(doc["targets"]), "## Sizes and real meshes", ""]
+    L += [
         "| mesh | V | β | LaPy s | ours trivial s | ratio | LaPy MiB | ours MiB | "
         "max rel Δλ | all bundles s (n) | all / LaPy | all MiB / LaPy |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
@@ -549,6 +556,12 @@ def main(argv=None) -> int:
         "reps_all": args.reps_all,
         "reps_largest": args.reps_largest,
     }
+    if not args.quick:
+        # the eigensolver targets first, so that a partial run already has them
+        from experiments.bench.targets import run_targets
+
+        doc["targets"] = run_targets(out, reps)
+        (out / "results.json").write_text(json.dumps(doc, indent=1, default=float))
     meshes = make_meshes(out, sizes)
 
     def save():

@@ -28,25 +28,47 @@ def run_lapy(task) -> dict:
     import numpy as np
     from lapy import Solver, TriaMesh
 
-    V, F, _ = _mesh(task)
-    if task.get("validate", True):
-        from descriptors.mesh import validate_mesh
+    t_read = None
+    if task.get("read"):
+        # what a LaPy user does: its own OFF reader (float32 coordinates)
+        t = time.perf_counter()
+        mesh = TriaMesh.read_off(task["mesh"])
+        t_read = time.perf_counter() - t
+    else:
+        V, F, _ = _mesh(task)
+        if task.get("validate", True):
+            from descriptors.mesh import validate_mesh
 
-        V, F, _ = validate_mesh(V, F)  # same cleaned mesh as bundledna sees
+            V, F, _ = validate_mesh(V, F)  # same cleaned mesh as bundledna sees
     t0 = time.perf_counter()
-    mesh = TriaMesh(np.asarray(V, np.float64), np.asarray(F, np.int64))
+    if t_read is None:
+        mesh = TriaMesh(np.asarray(V, np.float64), np.asarray(F, np.int64))
     solver = Solver(mesh, lump=False, use_cholmod=True)
     t1 = time.perf_counter()
     evals, _ = solver.eigs(k=task["k"])
     t2 = time.perf_counter()
-    return {"eigenvalues": [np.sort(evals).tolist()], "t_setup": t1 - t0, "t_solve": t2 - t1}
+    return {
+        "eigenvalues": [np.sort(evals).tolist()],
+        "t_read": t_read,
+        "t_setup": t1 - t0,
+        "t_solve": t2 - t1,
+    }
 
 
 def run_bundledna(task) -> dict:
     from descriptors.spectra import prepare, solve_bundles
     from descriptors.topology import TopologyError
 
-    V, F, L = _mesh(task)
+    t_read = None
+    if task.get("read"):
+        from descriptors.mesh_io import read_mesh
+
+        t = time.perf_counter()
+        V, F = read_mesh(task["mesh"])
+        L = None
+        t_read = time.perf_counter() - t
+    else:
+        V, F, L = _mesh(task)
     t0 = time.perf_counter()
     gen = task.get("generators", "shortest")
     try:
@@ -58,7 +80,9 @@ def run_bundledna(task) -> dict:
         problem = prepare(V, F, task.get("order", 1), lengths=L, generators=gen)
     t1 = time.perf_counter()
     opts = {
-        k: task[k] for k in ("method", "block", "ncv", "workers", "keep_eigenvectors") if k in task
+        k: task[k]
+        for k in ("method", "block", "ncv", "tol", "workers", "keep_eigenvectors")
+        if k in task
     }
     # serial unless asked: a task's timings should not depend on the machine's core count
     opts.setdefault("workers", 1)
@@ -74,8 +98,14 @@ def run_bundledna(task) -> dict:
         "n_dofs": problem.discretization.n_dofs,
         "beta": problem.beta,
         "generators": gen,
+        "t_read": t_read,
         "t_setup": t1 - t0,
         "t_solve": t2 - t1,
+        # summed over bundles (over all workers when parallel)
+        "t_factorization": sum(b.solver.seconds.get("factorization", 0.0) for b in s.bundles),
+        "t_solves": sum(b.solver.seconds.get("solves", 0.0) for b in s.bundles),
+        "t_dense": sum(b.solver.seconds.get("dense", 0.0) for b in s.bundles),
+        "methods": sorted({b.solver.method for b in s.bundles}),
     }
     if worker_hwm is not None:
         out["worker_hwm_mib"], out["worker_cpu_s"] = worker_hwm, worker_cpu

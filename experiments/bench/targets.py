@@ -1,0 +1,238 @@
+"""The eigensolver targets, side by side with LaPy in one run, with a per-phase breakdown.
+
+``python -m experiments.bench.targets [--reps 3] [--out DIR]`` (also the first part of
+``make bench``). Every run is a fresh process (:mod:`experiments.bench.worker`) with one BLAS
+thread, reading the mesh from an OFF file as a user would (LaPy with its own reader), and
+LaPy and bundledna alternate. Cases:
+
+- trivial P1, k = 50, on a 100k-vertex sphere: bundledna's default solver, its ARPACK path
+  and LaPy;
+- all 16 bundles of the 89k-vertex genus-2 mesh (``eight.off`` subdivided twice) on all
+  cores (``workers=None``, what ``--jobs`` defaults to), against one LaPy trivial run, with
+  the peak memory of every worker;
+- P2 and P3 (trivial, k = 50) on a 10k-vertex genus-2 mesh, default solver vs ARPACK path.
+
+Phases: read (parsing the file), prepare (validation, topology, generators, FE space),
+factorization, solves, dense (everything else the eigensolver does: orthogonalization,
+Rayleigh–Ritz, mass products, residuals) and start-up (interpreter and imports: whole-process
+time minus the in-process time). For several bundles the phase times are summed over bundles
+(over all workers), so they add up to more than the wall time on 2 cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from experiments.bench.run import REPO, K, median, rel_diff, run_task
+
+log = logging.getLogger("experiments.bench")
+
+PHASES = ("t_read", "t_setup", "t_factorization", "t_solves", "t_dense")
+PHASE_NAMES = ("read", "prepare", "factorization", "solves", "dense")
+
+
+def _write_off(path: Path, V: np.ndarray, F: np.ndarray) -> Path:
+    import igl
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not path.exists():
+        igl.write_triangle_mesh(str(path), V, F)
+    return path
+
+
+def target_meshes(out: Path) -> dict:
+    """The 100k sphere, the 89k genus-2 mesh and a 10k genus-2 mesh, as OFF files."""
+    import igl
+
+    from descriptors.mesh_io import read_mesh
+    from experiments.bench.meshes import fibonacci_sphere
+    from experiments.data import MESHES
+
+    meshes = {}
+    V, F = fibonacci_sphere(100_000)
+    meshes["sphere 100k"] = _write_off(out / "sphere_100k.off", V, F)
+    V, F = read_mesh(MESHES / "eight.off")
+    V2, F2 = igl.upsample(V, F, 2)
+    meshes["genus2 89k"] = _write_off(out / "eight_x2.off", V2, F2)
+    V1, F1 = igl.upsample(V, F, 1)
+    meshes["genus2 22k"] = _write_off(out / "eight_x1.off", V1, F1)
+    meshes["genus2 6k"] = _write_off(out / "eight.off", V, F)
+    return {k: str(v) for k, v in meshes.items()}
+
+
+def _phases(rows: list[dict]) -> dict:
+    ok = [r for r in rows if "error" not in r]
+    out = {name: median(ok, key) for name, key in zip(PHASE_NAMES, PHASES, strict=True)}
+    starts = [r["wall"] - r["t_in_process"] for r in ok if r.get("t_in_process")]
+    out["start-up"] = float(np.median(starts)) if starts else None
+    out["wall"] = median(ok, "wall")
+    out["rss_mib"] = median(ok, "rss_mib")
+    out["solves_count"] = ok[0].get("solves") if ok else None
+    out["max_residual"] = ok[0].get("max_residual") if ok else None
+    return out
+
+
+def _alternate(tasks: dict[str, dict], reps: int) -> dict[str, list]:
+    rows: dict[str, list] = {name: [] for name in tasks}
+    for r in range(reps):
+        names = list(tasks) if r % 2 == 0 else list(tasks)[::-1]
+        for name in names:
+            res = run_task(tasks[name])
+            rows[name].append(res)
+            log.info(
+                "%-28s rep %d: %s",
+                name,
+                r,
+                res.get("error") or f"{res['wall']:.2f} s, {res['rss_mib']:.0f} MiB",
+            )
+    return rows
+
+
+def run_targets(out: Path, reps: int) -> dict:
+    meshes = target_meshes(out / "meshes")
+    doc: dict = {"k": K, "reps": reps, "meshes": meshes, "cases": {}}
+
+    # 1. trivial P1 on the 100k sphere
+    sph = meshes["sphere 100k"]
+    base = {"mesh": sph, "k": K, "read": True}
+    rows = _alternate(
+        {
+            "lapy": {"tool": "lapy", **base},
+            "bundledna": {"tool": "bundledna", "bundles": "trivial", **base},
+            "bundledna arpack": {
+                "tool": "bundledna",
+                "bundles": "trivial",
+                "method": "arpack",
+                **base,
+            },
+        },
+        reps,
+    )
+    case = {name: _phases(r) for name, r in rows.items()}
+    ok = {name: [x for x in r if "error" not in x] for name, r in rows.items()}
+    if ok["bundledna"] and ok["bundledna arpack"] and ok["lapy"]:
+        case["ratio_vs_lapy"] = case["bundledna"]["wall"] / case["lapy"]["wall"]
+        case["eig_rel_diff_vs_arpack"] = rel_diff(
+            ok["bundledna arpack"][0]["eigenvalues"][0], ok["bundledna"][0]["eigenvalues"][0]
+        )
+        case["eig_rel_diff_vs_lapy"] = rel_diff(
+            ok["lapy"][0]["eigenvalues"][0], ok["bundledna"][0]["eigenvalues"][0]
+        )
+    doc["cases"]["sphere 100k trivial P1"] = case
+
+    # 2. all 16 bundles of the 89k genus-2 mesh on all cores, against one LaPy trivial run
+    g2 = meshes["genus2 89k"]
+    base = {"mesh": g2, "k": K, "read": True}
+    rows = _alternate(
+        {
+            "lapy": {"tool": "lapy", **base},
+            "bundledna all": {
+                "tool": "bundledna",
+                "bundles": "all",
+                "workers": None,
+                "keep_eigenvectors": False,
+                **base,
+            },
+        },
+        max(1, reps - 1),
+    )
+    case = {name: _phases(r) for name, r in rows.items()}
+    ok = [x for x in rows["bundledna all"] if "error" not in x]
+    if ok:
+        case["n_bundles"] = len(ok[0]["chis"])
+        hwm = [max(x["worker_hwm_mib"]) for x in ok if x.get("worker_hwm_mib")]
+        case["worker_peak_mib"] = float(np.median(hwm)) if hwm else None
+        case["parent_peak_mib"] = median(ok, "rss_mib")
+    if ok and case["lapy"]["wall"]:
+        case["ratio_vs_lapy"] = case["bundledna all"]["wall"] / case["lapy"]["wall"]
+        if case.get("worker_peak_mib"):
+            case["worker_peak_vs_lapy"] = case["worker_peak_mib"] / case["lapy"]["rss_mib"]
+    doc["cases"]["genus2 89k all bundles"] = case
+
+    # 3. higher orders: default solver against the ARPACK path
+    for order, mesh in ((2, "genus2 22k"), (3, "genus2 22k")):
+        base = {"tool": "bundledna", "mesh": meshes[mesh], "k": K, "read": True}
+        rows = _alternate(
+            {
+                "bundledna": {**base, "order": order},
+                "bundledna arpack": {**base, "order": order, "method": "arpack"},
+            },
+            max(1, reps - 1),
+        )
+        case = {name: _phases(r) for name, r in rows.items()}
+        ok = {name: [x for x in r if "error" not in x] for name, r in rows.items()}
+        if ok["bundledna"] and ok["bundledna arpack"]:
+            case["n_dofs"] = ok["bundledna"][0]["n_dofs"]
+            case["ratio_vs_arpack"] = case["bundledna"]["wall"] / case["bundledna arpack"]["wall"]
+            case["eig_rel_diff_vs_arpack"] = rel_diff(
+                ok["bundledna arpack"][0]["eigenvalues"][0],
+                ok["bundledna"][0]["eigenvalues"][0],
+            )
+        doc["cases"][f"{mesh} trivial P{order}"] = case
+    return doc
+
+
+def _f(x, fmt="{:.2f}") -> str:
+    return "—" if x is None else fmt.format(x)
+
+
+def markdown(doc: dict) -> str:
+    lines = [
+        f"## Eigensolver targets (k = {doc['k']}, whole processes, one BLAS thread, "
+        f"median of {doc['reps']})",
+        "",
+        "Per-phase seconds inside the process; start-up = whole-process wall − in-process "
+        "time. Several bundles: phases summed over bundles and workers.",
+        "",
+        "| case | run | wall s | start-up | read | prepare | factorization | solves | "
+        "dense | solves (n) | max residual | peak MiB |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for cname, case in doc["cases"].items():
+        for run, ph in case.items():
+            if not isinstance(ph, dict):
+                continue
+            lines.append(
+                f"| {cname} | {run} | {_f(ph['wall'])} | {_f(ph['start-up'])} | "
+                f"{_f(ph['read'])} | {_f(ph['prepare'])} | {_f(ph['factorization'])} | "
+                f"{_f(ph['solves'])} | {_f(ph['dense'])} | {_f(ph['solves_count'], '{}')} | "
+                f"{_f(ph['max_residual'], '{:.1e}')} | {_f(ph['rss_mib'], '{:.0f}')} |"
+            )
+    lines.append("")
+    for cname, case in doc["cases"].items():
+        extras = {k: v for k, v in case.items() if not isinstance(v, dict)}
+        if extras:
+            txt = ", ".join(
+                f"{k} = {v:.3g}" if isinstance(v, float) else f"{k} = {v}"
+                for k, v in extras.items()
+            )
+            lines.append(f"- {cname}: {txt}")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m experiments.bench.targets", description=__doc__)
+    ap.add_argument("--reps", type=int, default=3, help="repetitions (default 3)")
+    ap.add_argument("--out", default=str(REPO / "bench"), help="output folder")
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", stream=sys.stderr)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    doc = run_targets(out, args.reps)
+    doc["duration_s"] = time.perf_counter() - t0
+    (out / "targets.json").write_text(json.dumps(doc, indent=1, default=float))
+    (out / "targets.md").write_text(markdown(doc))
+    sys.stdout.write(markdown(doc))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
