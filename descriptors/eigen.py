@@ -259,7 +259,7 @@ def eigensolve(
             )
             lam = shift + 1.0 / theta
             idx = np.argsort(lam)
-            lam, X, res = _polish(A, Bcsr, lam[idx], X[:, idx], shift, fac)
+            lam, X, res = _polish(A.tocsr(), Bcsr, lam[idx], X[:, idx], shift, fac)
             return _result(lam, X, res, shift, fac, attempts, "block", t_start)
         except KrylovError as exc:
             if method == "block":
@@ -317,8 +317,9 @@ def _residual_norms(AX, BX, lam, shift) -> np.ndarray:
     R = BX * lam[None, :]
     np.subtract(AX, R, out=R)
     floor = max(abs(shift), 1e-8 * float(np.abs(lam).max(initial=0.0)))
-    scale = np.maximum(np.abs(lam), floor) * np.linalg.norm(BX, axis=0)
-    return np.linalg.norm(R, axis=0) / np.where(scale > 0, scale, 1.0)
+    # column norms without the n x k temporaries of np.linalg.norm
+    scale = np.maximum(np.abs(lam), floor) * np.sqrt(np.einsum("ij,ij->j", BX, BX))
+    return np.sqrt(np.einsum("ij,ij->j", R, R)) / np.where(scale > 0, scale, 1.0)
 
 
 def _arpack(A, B, k, shift, fac, tol, v0, ncv, maxiter, attempts, t_start) -> EigenResult:
