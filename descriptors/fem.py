@@ -120,7 +120,9 @@ def reference_tensors(order: int) -> tuple[np.ndarray, np.ndarray]:
     return R, Mref
 
 
-def local_matrices(L: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]:
+def local_matrices(
+    L: np.ndarray, order: int, area: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Local stiffness and mass matrices of every face from its edge lengths.
 
     With barycentric gradients, area·∇λ_a·∇λ_a = l_a²/(4A) and, for a ≠ b with c the third
@@ -131,13 +133,17 @@ def local_matrices(L: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]:
     L : (m, 3) array
         Edge lengths, ``L[f, i]`` opposite corner ``i``.
     order : {1, 2, 3}
+    area : (m,) array, optional
+        Face areas, when already computed from ``L`` by
+        :func:`~descriptors.mesh.face_areas_from_lengths`.
 
     Returns
     -------
     K, M : (m, nl, nl) arrays
     """
     R, Mref = reference_tensors(order)
-    area = face_areas_from_lengths(L)
+    if area is None:
+        area = face_areas_from_lengths(L)
     l2 = L**2
     G = np.empty((len(L), 3, 3))
     for a in range(3):
@@ -261,7 +267,12 @@ class Discretization:
 
 
 def discretize(
-    F: np.ndarray, L: np.ndarray, order: int = 1, topo: EdgeTopology | None = None
+    F: np.ndarray,
+    L: np.ndarray,
+    order: int = 1,
+    topo: EdgeTopology | None = None,
+    *,
+    area: np.ndarray | None = None,
 ) -> Discretization:
     """Build the FE space of ``order`` on a validated mesh and assemble its trivial matrices.
 
@@ -272,6 +283,9 @@ def discretize(
         Edge lengths, ``L[f, i]`` opposite corner ``i``.
     order : {1, 2, 3}
     topo : EdgeTopology, optional
+    area : (m,) array, optional
+        Face areas from ``L`` (:func:`~descriptors.mesh.face_areas_from_lengths`), when
+        already computed.
 
     Returns
     -------
@@ -281,16 +295,19 @@ def discretize(
         raise ValueError(f"element order must be one of {ORDERS}, got {order}")
     if topo is None:
         topo = edge_topology(F)
-    K, M = local_matrices(L, order)
-    dofs, n_dofs = dof_map(F, topo, order)
-    m, nl = dofs.shape
+    if area is None:
+        area = face_areas_from_lengths(L)
     if (
         order == 1
         and (topo.edges[:, 0] < topo.edges[:, 1]).all()
         and topo.edge_face_count.max() <= 2
     ):
-        pattern = _p1_pattern(F, K, M, topo, n_dofs)
+        dofs, n_dofs = dof_map(F, topo, order)
+        pattern = _p1_pattern(F, L, area, topo, n_dofs)
         return Discretization(F=F, L=L, order=order, topo=topo, dofs=dofs, n_dofs=n_dofs, **pattern)
+    K, M = local_matrices(L, order, area)
+    dofs, n_dofs = dof_map(F, topo, order)
+    m, nl = dofs.shape
     rows = np.broadcast_to(dofs[:, :, None], (m, nl, nl)).ravel()
     cols = np.broadcast_to(dofs[:, None, :], (m, nl, nl)).ravel()
     key = cols * n_dofs + rows  # column-major order for CSC
@@ -321,42 +338,41 @@ def discretize(
     )
 
 
-def _p1_pattern(F: np.ndarray, K: np.ndarray, M: np.ndarray, topo: EdgeTopology, n: int) -> dict:
+def _p1_pattern(F: np.ndarray, L: np.ndarray, area: np.ndarray, topo: EdgeTopology, n: int) -> dict:
     """The P1 CSC pattern, trivial values and representatives, read off the edges.
 
     The nonzeros of a P1 matrix are the diagonal and both directions of every edge, so the
-    pattern needs no sort of the ``9 m`` local entries. Values are summed over faces in
-    increasing face order and the representative is the entry of the lowest face, as in the
-    general assembly, to the last bit (an edge has at most two faces here).
+    pattern needs no sort of the ``9 m`` local entries, and the local matrices need not be
+    formed: P1 barycentric gradients make :func:`local_matrices` reduce to its metric terms
+    (every other term of the contraction is an exact zero), which are computed here with
+    the same operations. Values are summed over faces in increasing face order and the
+    representative is the entry of the lowest face, as in the general assembly, to the last
+    bit (an edge has at most two faces here).
     """
-    m = len(F)
     ne = len(topo.edges)
     lo, hi = topo.edges[:, 0], topo.edges[:, 1]
-    # local nodes (p, q) of the edge opposite corner k, ordered as (lower, higher) vertex id
-    p, q = np.array([1, 2, 0]), np.array([2, 0, 1])
-    lo_at_p = F[:, p] < F[:, q]
-    pl = np.where(lo_at_p, p, q)
-    ph = np.where(lo_at_p, q, p)
-    fe = topo.face_edges.ravel()
-    base = 9 * np.arange(m)[:, None]
-    up, low = (base + 3 * pl + ph).ravel(), (base + 3 * ph + pl).ravel()
-    Kf, Mf = K.reshape(-1), M.reshape(-1)
-    up_k, up_m, low_k, low_m = Kf[up], Mf[up], Kf[low], Mf[low]
-    dk, dm = K.reshape(m, 9)[:, [0, 4, 8]].ravel(), M.reshape(m, 9)[:, [0, 4, 8]].ravel()
+    _, Mref = reference_tensors(1)
+    l2 = L**2
+    # stiffness: l_a²/(4A) on the diagonal; (l_c² − l_a² − l_b²)/(8A) for the edge (a, b)
+    # opposite corner c, the same in both directions of the edge
+    diag_k = l2 / (4 * area[:, None])
+    off_k = (l2 - l2[:, [1, 2, 0]] - l2[:, [2, 0, 1]]) / (8 * area[:, None])
+    off_m = np.repeat(area * Mref[0, 1], 3)
+    diag_m = np.repeat(area * Mref[0, 0], 3)
 
     # column j holds rows [lower neighbours], j, [higher neighbours], ascending
     n_low = np.bincount(hi, minlength=n)
     n_up = np.bincount(lo, minlength=n)
-    indptr = np.concatenate([[0], np.cumsum(n_low + 1 + n_up)])
+    indptr = np.empty(n + 1, dtype=np.int64)
+    indptr[0] = 0
+    np.cumsum(n_low + 1 + n_up, out=indptr[1:])
     dpos = indptr[:-1] + n_low
-    e = np.arange(ne)
     # entry (hi, lo) sits in column lo: edges are sorted by (lo, hi), so rank = e − first of lo
-    pos_hl = dpos[lo] + 1 + (e - (np.cumsum(n_up) - n_up)[lo])
+    pos_hl = np.arange(1, ne + 1) + (dpos - (np.cumsum(n_up) - n_up))[lo]
     # entry (lo, hi) sits in column hi, ranked by lo among the edges ending at hi
     by_hi = stable_order(hi)
-    rank = np.empty(ne, dtype=np.int64)
-    rank[by_hi] = np.arange(ne) - (np.cumsum(n_low) - n_low)[hi[by_hi]]
-    pos_lh = indptr[hi] + rank
+    pos_lh = np.empty(ne, dtype=np.int64)
+    pos_lh[by_hi] = np.arange(ne) + (indptr[:-1] - (np.cumsum(n_low) - n_low))[hi[by_hi]]
     nnz = int(indptr[-1])
     indices = np.empty(nnz, dtype=np.int32)
     indices[dpos] = np.arange(n)
@@ -364,25 +380,33 @@ def _p1_pattern(F: np.ndarray, K: np.ndarray, M: np.ndarray, topo: EdgeTopology,
     indices[pos_hl] = hi
     stiffness, mass = np.empty(nnz), np.empty(nnz)
     # np.add.reduceat sums a long run pairwise: the diagonal is summed the same way as before
-    by_vertex = stable_order(F.ravel())
-    starts = np.concatenate([[0], np.cumsum(np.bincount(F.ravel(), minlength=n))[:-1]])
-    stiffness[dpos] = np.add.reduceat(dk[by_vertex], starts)
-    mass[dpos] = np.add.reduceat(dm[by_vertex], starts)
-    stiffness[pos_lh] = np.bincount(fe, weights=up_k, minlength=ne)
-    mass[pos_lh] = np.bincount(fe, weights=up_m, minlength=ne)
-    stiffness[pos_hl] = np.bincount(fe, weights=low_k, minlength=ne)
-    mass[pos_hl] = np.bincount(fe, weights=low_m, minlength=ne)
+    corners = F.ravel()
+    by_vertex = stable_order(corners)
+    starts = np.empty(n, dtype=np.int64)
+    starts[0] = 0
+    np.cumsum(np.bincount(corners, minlength=n)[:-1], out=starts[1:])
+    stiffness[dpos] = np.add.reduceat(diag_k.ravel()[by_vertex], starts)
+    mass[dpos] = np.add.reduceat(diag_m[by_vertex], starts)
+    fe = topo.face_edges.ravel()
+    stiffness[pos_lh] = stiffness[pos_hl] = np.bincount(fe, weights=off_k.ravel(), minlength=ne)
+    mass[pos_lh] = mass[pos_hl] = np.bincount(fe, weights=off_m, minlength=ne)
 
     rep_face = np.empty(nnz, dtype=np.int64)
     rep_p = np.empty(nnz, dtype=np.int64)
     rep_q = np.empty(nnz, dtype=np.int64)
     first_corner = by_vertex[starts]
-    rep_face[dpos], rep_p[dpos] = first_corner // 3, first_corner % 3
-    rep_q[dpos] = rep_p[dpos]
+    rep_face[dpos] = first_corner // 3
+    rep_p[dpos] = rep_q[dpos] = first_corner % 3
+    # local nodes of the edge in its lowest face: the two corners after the opposite one,
+    # as (lower, higher) vertex id
     f0, k0 = topo.edge_faces[:, 0], topo.edge_corners[:, 0]
+    a, b = (k0 + 1) % 3, (k0 + 2) % 3
+    lo_at_a = corners[3 * f0 + a] == lo
+    pl = np.where(lo_at_a, a, b)
+    ph = np.where(lo_at_a, b, a)
     rep_face[pos_lh] = rep_face[pos_hl] = f0
-    rep_p[pos_lh] = rep_q[pos_hl] = pl[f0, k0]
-    rep_q[pos_lh] = rep_p[pos_hl] = ph[f0, k0]
+    rep_p[pos_lh] = rep_q[pos_hl] = pl
+    rep_q[pos_lh] = rep_p[pos_hl] = ph
     return {
         "indptr": indptr.astype(np.int32),
         "indices": indices,

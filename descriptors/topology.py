@@ -150,9 +150,13 @@ def orientation(F: np.ndarray, topo: EdgeTopology) -> tuple[bool, np.ndarray | N
     f0, f1 = topo.edge_faces[e, 0], topo.edge_faces[e, 1]
     c0, c1 = topo.edge_corners[e, 0], topo.edge_corners[e, 1]
     # the corner after the opposite corner is the start of the directed edge in that face
-    d0 = F[f0, (c0 + 1) % 3] == topo.edges[e, 0]
-    d1 = F[f1, (c1 + 1) % 3] == topo.edges[e, 0]
+    corners = np.asarray(F).ravel()
+    d0 = corners[3 * f0 + (c0 + 1) % 3] == topo.edges[e, 0]
+    d1 = corners[3 * f1 + (c1 + 1) % 3] == topo.edges[e, 0]
     same = d0 == d1
+    if not same.any():
+        # the given winding is already consistent: the sheets never meet and nothing flips
+        return True, np.zeros(m, dtype=bool)
     rows = np.concatenate([f0, f0 + m])
     cols = np.concatenate([np.where(same, f1 + m, f1), np.where(same, f1, f1 + m)])
     G = sp.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(2 * m, 2 * m))
@@ -236,6 +240,16 @@ def _dedupe_pairs(u: np.ndarray, w: np.ndarray, weight: np.ndarray, n: int):
     return keep, key[keep]
 
 
+def _csr_from_sorted(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n: int):
+    """The ``n × n`` CSR matrix of distinct entries given in row-major order.
+
+    The same matrix as ``coo_matrix((values, (rows, cols))).tocsr()``, without its sort.
+    """
+    indptr = np.zeros(n + 1, dtype=np.int32)
+    np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
+    return sp.csr_matrix((values, cols.astype(np.int32), indptr), shape=(n, n))
+
+
 def tree_cotree(
     F: np.ndarray,
     L: np.ndarray,
@@ -289,17 +303,26 @@ def tree_cotree(
     n_nodes = nv + 1
 
     interior = np.flatnonzero(topo.interior)
-    u, w = node[topo.edges[interior, 0]], node[topo.edges[interior, 1]]
-    proper = u != w  # edges with both ends on the boundary are root self-loops
-    cand = interior[proper]
-    keep, key = _dedupe_pairs(u[proper], w[proper], elen[cand], n_nodes)
-    pe = cand[keep]
-    pu, pw = node[topo.edges[pe, 0]], node[topo.edges[pe, 1]]
+    if has_boundary:
+        u, w = node[topo.edges[interior, 0]], node[topo.edges[interior, 1]]
+        proper = u != w  # edges with both ends on the boundary are root self-loops
+        cand = interior[proper]
+        keep, key = _dedupe_pairs(u[proper], w[proper], elen[cand], n_nodes)
+        pe = cand[keep]
+        pu, pw = node[topo.edges[pe, 0]], node[topo.edges[pe, 1]]
+        values = elen[pe] if method == "shortest" else np.ones(len(pe))
+        G = sp.coo_matrix((values, (pu, pw)), shape=(n_nodes,) * 2).tocsr()
+    else:
+        # no contraction: the edges are distinct node pairs, already in (lower, higher)
+        # order, which is the row-major order of the sparse matrix they form
+        pe = interior
+        pu, pw = topo.edges[pe, 0], topo.edges[pe, 1]
+        key = pu * n_nodes + pw
+        values = elen[pe] if method == "shortest" else np.ones(len(pe))
+        G = _csr_from_sorted(pu, pw, values, n_nodes)
     if method == "shortest":
-        G = sp.coo_matrix((elen[pe], (pu, pw)), shape=(n_nodes,) * 2).tocsr()
         dist, pred = dijkstra(G, directed=False, indices=root_node, return_predecessors=True)
     else:
-        G = sp.coo_matrix((np.ones(len(pe)), (pu, pw)), shape=(n_nodes,) * 2).tocsr()
         _, pred = breadth_first_order(G, root_node, directed=False, return_predecessors=True)
         dist = None
     # csgraph hands back int32 indices: widen before forming pair keys (n² overflows int32)
@@ -324,19 +347,33 @@ def tree_cotree(
         cost = np.ones(len(dual))
     dkeep, dkey = _dedupe_pairs(df0, df1, cost, m)
     de = dual[dkeep]
+    # an edge's first face is its lower one, so the sorted keys are in row-major order
     d0, d1 = topo.edge_faces[de, 0], topo.edge_faces[de, 1]
-    D = sp.coo_matrix((cost[dkeep], (d0, d1)), shape=(m, m)).tocsr()
-    if method == "shortest":
-        Tst = minimum_spanning_tree(D).tocoo()
-        r, c = Tst.row.astype(np.int64), Tst.col.astype(np.int64)
-        tk = np.minimum(r, c) * m + np.maximum(r, c)
-        cotree = de[np.searchsorted(dkey, tk)]
+    if (d0 < d1).all():
+        D = _csr_from_sorted(d0, d1, cost[dkeep], m)
     else:
-        _, dpred = breadth_first_order(D, 0, directed=False, return_predecessors=True)
-        dpred = dpred.astype(np.int64)
-        kids = np.flatnonzero(dpred >= 0)
-        tk = np.minimum(kids, dpred[kids]) * m + np.maximum(kids, dpred[kids])
+        D = sp.coo_matrix((cost[dkeep], (d0, d1)), shape=(m, m)).tocsr()
+    if method == "shortest":
+        Tst = minimum_spanning_tree(D)
+        Tcoo = Tst.tocoo()
+        r, c = Tcoo.row.astype(np.int64), Tcoo.col.astype(np.int64)
+        cotree = de[np.searchsorted(dkey, r * m + c)]
+        # the dual tree as parent pointers over faces, for the dual loops (a tree has one
+        # parent per node, whatever the traversal)
+        _, fpred = breadth_first_order(Tst, 0, directed=False, return_predecessors=True)
+        fpred = fpred.astype(np.int64)
+        # of the two faces of a tree edge, the child is the one whose parent is the other
+        child = np.where(fpred[r] == c, r, c)
+        face_parent_edge = np.full(m, -1, dtype=np.int64)
+        face_parent_edge[child] = cotree
+    else:
+        _, fpred = breadth_first_order(D, 0, directed=False, return_predecessors=True)
+        fpred = fpred.astype(np.int64)
+        kids = np.flatnonzero(fpred >= 0)
+        tk = np.minimum(kids, fpred[kids]) * m + np.maximum(kids, fpred[kids])
         cotree = de[np.searchsorted(dkey, tk)]
+        face_parent_edge = np.full(m, -1, dtype=np.int64)
+        face_parent_edge[kids] = cotree
     in_cotree = np.zeros(ne, dtype=bool)
     in_cotree[cotree] = True
     leftover = interior[~in_tree[interior] & ~in_cotree[interior]]
@@ -348,22 +385,6 @@ def tree_cotree(
             f"tree-cotree found {len(leftover)} generators (expected {beta_expected}) and a "
             f"dual tree of {len(cotree)} edges (expected {m - 1}); is the mesh connected?"
         )
-
-    # dual tree as parent pointers over faces, for the dual loops
-    Tc = sp.coo_matrix(
-        (np.ones(len(cotree)), (topo.edge_faces[cotree, 0], topo.edge_faces[cotree, 1])),
-        shape=(m, m),
-    ).tocsr()
-    _, fpred = breadth_first_order(Tc, 0, directed=False, return_predecessors=True)
-    fpred = fpred.astype(np.int64)
-    fk_kids = np.flatnonzero(fpred >= 0)
-    ck2 = np.minimum(fk_kids, fpred[fk_kids]) * m + np.maximum(fk_kids, fpred[fk_kids])
-    ckeys = np.minimum(topo.edge_faces[cotree, 0], topo.edge_faces[cotree, 1]) * m + np.maximum(
-        topo.edge_faces[cotree, 0], topo.edge_faces[cotree, 1]
-    )
-    corder = np.argsort(ckeys)
-    face_parent_edge = np.full(m, -1, dtype=np.int64)
-    face_parent_edge[fk_kids] = cotree[corder[np.searchsorted(ckeys[corder], ck2)]]
 
     gens, rows_g, cols_g, rows_d, cols_d = [], [], [], [], []
     for j, e in enumerate(leftover):
