@@ -400,7 +400,7 @@ def _p1_pattern(F: np.ndarray, L: np.ndarray, area: np.ndarray, topo: EdgeTopolo
     # local nodes of the edge in its lowest face: the two corners after the opposite one,
     # as (lower, higher) vertex id
     f0, k0 = topo.edge_faces[:, 0], topo.edge_corners[:, 0]
-    a, b = (k0 + 1) % 3, (k0 + 2) % 3
+    a, b = np.array([1, 2, 0])[k0], np.array([2, 0, 1])[k0]
     lo_at_a = corners[3 * f0 + a] == lo
     pl = np.where(lo_at_a, a, b)
     ph = np.where(lo_at_a, b, a)

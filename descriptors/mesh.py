@@ -15,7 +15,13 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from .topology import EdgeTopology, boundary_loops, edge_topology, orientation
+from .topology import (
+    EdgeTopology,
+    boundary_loops,
+    csr_from_sorted,
+    edge_topology,
+    orientation,
+)
 
 log = logging.getLogger(__name__)
 
@@ -107,6 +113,36 @@ def validate_mesh(
     MeshError
         Naming the first offending element.
     """
+    V, F, L, topo, _ = validate_and_measure(V, F, lengths, largest_component)
+    if return_topology:
+        return V, F, L, topo
+    return V, F, (None if lengths is None else L)
+
+
+def validate_and_measure(
+    V: np.ndarray,
+    F: np.ndarray,
+    lengths: np.ndarray | None = None,
+    largest_component: bool = False,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, EdgeTopology, np.ndarray]:
+    """:func:`validate_mesh`, also handing out what its checks measured on the way.
+
+    Returns
+    -------
+    V, F : arrays
+        Cleaned arrays.
+    L : (m, 3) array
+        Edge lengths used (from ``V`` unless ``lengths`` is given).
+    topo : EdgeTopology
+        Edges of ``F``.
+    area : (m,) array
+        Face areas, ``face_areas_from_lengths(L)``.
+
+    Raises
+    ------
+    MeshError
+        As :func:`validate_mesh`.
+    """
     V = np.asarray(V)
     F = np.asarray(F)
     if V.ndim != 2 or V.shape[1] != 3:
@@ -120,7 +156,9 @@ def validate_mesh(
             raise MeshError("face indices must be integers")
     F = F.astype(np.int64)
     V = V.astype(np.float64)
-    bad = np.flatnonzero((F < 0).any(axis=1) | (F >= len(V)).any(axis=1))
+    bad = np.zeros(0, dtype=np.int64)
+    if F.min() < 0 or F.max() >= len(V):
+        bad = np.flatnonzero((F < 0).any(axis=1) | (F >= len(V)).any(axis=1))
     if bad.size:
         f = int(bad[0])
         raise MeshError(
@@ -134,15 +172,16 @@ def validate_mesh(
     rep = np.flatnonzero((F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 2] == F[:, 0]))
     if rep.size:
         raise MeshError(f"face {int(rep[0])} repeats a vertex {F[rep[0]].tolist()}")
-    srt = np.sort(F, axis=1)
     nv = len(V)
     if nv**3 < 2**62:
         # one integer per vertex triple: a plain sort finds repeats several times faster
-        key = np.sort((srt[:, 0] * nv + srt[:, 1]) * nv + srt[:, 2])
+        first, second, third = _sorted_rows(F)
+        key = np.sort((first * nv + second) * nv + third)
         repeated = bool((key[1:] == key[:-1]).any())
     else:
         repeated = True
     if repeated:
+        srt = np.sort(F, axis=1)
         order = np.lexsort((srt[:, 2], srt[:, 1], srt[:, 0]))
         same = np.flatnonzero((srt[order[1:]] == srt[order[:-1]]).all(axis=1))
         if same.size:
@@ -156,8 +195,14 @@ def validate_mesh(
         remap = np.cumsum(used) - 1
         V, F = V[used], remap[F]
 
-    ncomp, labels = face_components(F, len(V))
-    if ncomp > 1:
+    # the edges are needed below anyway, and their graph has the components of the faces
+    # (all vertices are referenced now): the exact count only when there are several
+    topo = edge_topology(F)
+    edge_graph = csr_from_sorted(
+        topo.edges[:, 0], topo.edges[:, 1], np.ones(len(topo.edges)), len(V)
+    )
+    if connected_components(edge_graph, directed=False, return_labels=False) > 1:
+        ncomp, labels = face_components(F, len(V))
         if not largest_component:
             raise MeshError(
                 f"mesh has {ncomp} connected components; pass --largest-component "
@@ -175,8 +220,8 @@ def validate_mesh(
         used[F.ravel()] = True
         remap = np.cumsum(used) - 1
         V, F = V[used], remap[F]
+        topo = edge_topology(F)
 
-    topo = edge_topology(F)
     nonmanifold = np.flatnonzero(topo.edge_face_count > 2)
     if nonmanifold.size:
         a, b = topo.edges[nonmanifold[0]]
@@ -184,7 +229,7 @@ def validate_mesh(
             f"non-manifold edge ({int(a)}, {int(b)}) shared by "
             f"{int(topo.edge_face_count[nonmanifold[0]])} faces ({nonmanifold.size} such edges)"
         )
-    bad_v = nonmanifold_vertices(F, topo)
+    bad_v = np.zeros(0, dtype=np.int64) if _one_fan_each(F, topo) else nonmanifold_vertices(F, topo)
     if bad_v.size:
         raise MeshError(
             f"non-manifold vertex {int(bad_v[0])}: its faces form more than one fan "
@@ -192,14 +237,18 @@ def validate_mesh(
         )
 
     if lengths is None:
-        L = edge_lengths(V, F)
+        # per edge, then per face: the same numbers as edge_lengths(V, F) (only the sign of
+        # each difference changes), at half the work
+        ev = V[topo.edges[:, 1]] - V[topo.edges[:, 0]]
+        L = np.linalg.norm(ev, axis=1)[topo.face_edges]
     else:
         L = np.asarray(lengths, dtype=np.float64)
         if L.shape != F.shape:
             raise MeshError(f"lengths must have shape {F.shape}, got {L.shape}")
         if not np.isfinite(L).all() or (L <= 0).any():
             raise MeshError("edge lengths must be finite and positive")
-    area = face_areas_from_lengths(L)
+    small, mid, large = _sorted_rows(L)
+    area = _heron(large, mid, small)
     scale = (np.ptp(V, axis=0) ** 2).sum() if lengths is None else (L.max() ** 2)
     degenerate = np.flatnonzero(~(area > DEGENERATE_AREA * scale))
     if degenerate.size:
@@ -207,7 +256,7 @@ def validate_mesh(
         raise MeshError(
             f"face {f} {F[f].tolist()} has zero area ({degenerate.size} degenerate faces)"
         )
-    angle = np.degrees(min_angles(L))
+    angle = np.degrees(_smallest_angle(small, mid, large))
     thin = np.flatnonzero(angle < SLIVER_ANGLE_DEGREES)
     if thin.size:
         f = int(thin[np.argmin(angle[thin])])
@@ -219,9 +268,7 @@ def validate_mesh(
             angle[f],
             f,
         )
-    if return_topology:
-        return V, F, L, topo
-    return V, F, (None if lengths is None else L)
+    return V, F, L, topo, area
 
 
 def face_components(F: np.ndarray, n_vertices: int) -> tuple[int, np.ndarray]:
@@ -279,6 +326,58 @@ def nonmanifold_vertices(F: np.ndarray, topo: EdgeTopology) -> np.ndarray:
     return np.flatnonzero(fans > 1)
 
 
+def _one_fan_each(F: np.ndarray, topo: EdgeTopology) -> bool:
+    """Whether every vertex has a single fan, decided cheaply for consistently wound meshes.
+
+    ``False`` means "not shown": :func:`nonmanifold_vertices` then decides and names the
+    vertex. Expects an edge-manifold mesh whose vertices are all referenced.
+
+    With a consistent winding, stepping from a corner across the outgoing edge of its face to
+    the next face's corner at the same vertex walks each fan in order: an interior fan is a
+    cycle of this step, a boundary fan a chain from the corner after a boundary edge to the
+    corner before one. A vertex with at most one chain gets it closed into a cycle; then the
+    fans are the cycles, and each vertex has one fan iff there are as many cycles as vertices.
+    Cycles are counted by their smallest corner, found by pointer doubling in
+    ``log2(largest valence)`` rounds, instead of connected components of the corner graph.
+    """
+    m = len(F)
+    corners = F.ravel()
+    e = np.flatnonzero(topo.edge_face_count == 2)
+    s0 = 3 * topo.edge_faces[e, 0] + topo.edge_corners[e, 0]
+    s1 = 3 * topo.edge_faces[e, 1] + topo.edge_corners[e, 1]
+    # slot 3f + k is the edge opposite corner k, directed from corner k + 1 to corner k + 2;
+    # by the same offsets, corner i leaves along slot i + 2 and is entered along slot i + 1
+    to_start = np.array([1, 1, -2])
+    to_end = np.array([2, -1, -1])
+    lo = topo.edges[e, 0]
+    d0 = corners[s0 + to_start[topo.edge_corners[e, 0]]] == lo
+    if (d0 == (corners[s1 + to_start[topo.edge_corners[e, 1]]] == lo)).any():
+        return False  # an edge runs the same way in both its faces
+    twin = np.full(3 * m, -1, dtype=np.int64)
+    twin[s0], twin[s1] = s1, s0
+    x = np.arange(3 * m)
+    end_of = (x.reshape(m, 3) + to_end).ravel()  # also the slot that leaves a corner
+    out_twin = twin[end_of]
+    tail = out_twin < 0
+    head = twin[(x.reshape(m, 3) + to_start).ravel()] < 0
+    valence = np.bincount(corners)
+    nv = len(valence)
+    if np.bincount(corners[tail], minlength=nv).max(initial=0) > 1:
+        return False  # a vertex with two boundary fans
+    # the neighbour's slot across ends at the same vertex: that end is the next corner
+    step = end_of[out_twin]
+    head_of = np.zeros(nv, dtype=np.int64)
+    head_of[corners[head]] = x[head]
+    step[tail] = head_of[corners[tail]]
+    valence = int(valence.max())
+    label = x
+    while valence > 1:
+        label = np.minimum(label, label[step])
+        step = step[step]
+        valence = (valence + 1) // 2
+    return int(np.count_nonzero(label == x)) == nv
+
+
 def edge_lengths(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     """Edge lengths per face, ``L[f, i]`` = length of the edge opposite corner ``i``.
 
@@ -290,24 +389,46 @@ def edge_lengths(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     return np.linalg.norm(P[:, [2, 0, 1]] - P[:, [1, 2, 0]], axis=2)
 
 
+def _sorted_rows(L: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Columns of ``np.sort(L, axis=1)`` (smallest, middle, largest), by a sorting network.
+
+    ``L`` is an ``(m, 3)`` array of lengths, or of vertex indices.
+
+    The values are those of the sort, found with a few elementwise minima and maxima instead
+    of a sort per row.
+    """
+    a, b, c = L[:, 0], L[:, 1], L[:, 2]
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    small = np.minimum(lo, c)
+    rest = np.maximum(lo, c)
+    return small, np.minimum(rest, hi), np.maximum(rest, hi)
+
+
+def _smallest_angle(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """The angle opposite ``a`` of triangles with sides ``a <= b <= c``."""
+    num = np.maximum((a - b + c) * (a + b - c), 0.0)
+    return 2.0 * np.arcsin(np.minimum(1.0, np.sqrt(num / (4.0 * b * c))))
+
+
+def _heron(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Areas of triangles with sides ``a >= b >= c`` (Heron's formula in its stable form)."""
+    q = (a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c))
+    return 0.25 * np.sqrt(np.maximum(q, 0.0))
+
+
 def min_angles(L: np.ndarray) -> np.ndarray:
     """Smallest angle of each face in radians, from edge lengths ``(m, 3)``.
 
     The smallest angle is opposite the shortest edge: ``sin(θ/2)`` from the half-angle formula
     is accurate for slivers, where the law of cosines loses all digits.
     """
-    s = np.sort(L, axis=1)
-    a, b, c = s[:, 0], s[:, 1], s[:, 2]  # a shortest
-    num = np.maximum((a - b + c) * (a + b - c), 0.0)
-    return 2.0 * np.arcsin(np.minimum(1.0, np.sqrt(num / (4.0 * b * c))))
+    return _smallest_angle(*_sorted_rows(L))
 
 
 def face_areas_from_lengths(L: np.ndarray) -> np.ndarray:
     """Triangle areas from edge lengths (Heron's formula in its stable, sorted form)."""
-    s = -np.sort(-L, axis=1)
-    a, b, c = s[:, 0], s[:, 1], s[:, 2]
-    q = (a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c))
-    return 0.25 * np.sqrt(np.maximum(q, 0.0))
+    small, mid, large = _sorted_rows(L)
+    return _heron(large, mid, small)
 
 
 def mesh_info(
@@ -315,6 +436,8 @@ def mesh_info(
     L: np.ndarray,
     topo: EdgeTopology | None = None,
     components: int | None = None,
+    *,
+    area: np.ndarray | None = None,
 ) -> MeshInfo:
     """Counts and topological invariants of a validated mesh.
 
@@ -328,6 +451,8 @@ def mesh_info(
         Edges of ``F``, when already computed.
     components : int, optional
         Number of connected components, when already known (1 after :func:`validate_mesh`).
+    area : (m,) array, optional
+        Face areas from ``L`` (:func:`face_areas_from_lengths`), when already computed.
     """
     if topo is None:
         topo = edge_topology(F)
@@ -349,5 +474,5 @@ def mesh_info(
         orientable=bool(orientable),
         genus=genus,
         beta=int(beta),
-        area=float(face_areas_from_lengths(L).sum()),
+        area=float((face_areas_from_lengths(L) if area is None else area).sum()),
     )

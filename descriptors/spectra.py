@@ -16,7 +16,7 @@ import numpy as np
 
 from .eigen import DENSE_LIMIT, EigenResult, eigensolve
 from .fem import Discretization, discretize
-from .mesh import MeshInfo, mesh_info, validate_mesh
+from .mesh import MeshInfo, mesh_info, validate_and_measure, validate_mesh
 from .mesh_io import read_mesh
 from .resources import check_memory
 from .topology import Generators, all_chis, parse_chi, transition_set, tree_cotree
@@ -208,13 +208,11 @@ def prepare(
     -------
     BundleProblem
     """
-    V, F, L, topo = validate_mesh(
-        V, F, lengths=lengths, largest_component=largest_component, return_topology=True
-    )
+    V, F, L, topo, area = validate_and_measure(V, F, lengths, largest_component)
     # validation refuses or drops all but one component
-    info = mesh_info(F, L, topo, components=1)
+    info = mesh_info(F, L, topo, components=1, area=area)
     gens = tree_cotree(F, L, topo, method=generators, root=root)
-    disc = discretize(F, L, order, topo)
+    disc = discretize(F, L, order, topo, area=area)
     bcs = parse_boundary_condition(bc, info.boundary_loops)
     dirichlet_loops = [i for i, c in enumerate(bcs) if c == "dirichlet"]
     ddofs = disc.boundary_dofs(dirichlet_loops) if dirichlet_loops else np.zeros(0, np.int64)

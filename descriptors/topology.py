@@ -102,12 +102,16 @@ def edge_topology(F: np.ndarray) -> EdgeTopology:
     counts = np.diff(np.append(starts, len(skey)))
     inverse = np.empty(len(skey), dtype=np.int64)
     inverse[order] = np.cumsum(new) - 1
-    edges = np.column_stack([uniq // n, uniq % n])
+    edges = np.column_stack(np.divmod(uniq, n))
     face_edges = inverse.reshape(m, 3)
     first = order[starts]
     second = np.where(counts >= 2, order[np.minimum(starts + 1, len(order) - 1)], -1)
-    edge_faces = np.column_stack([first // 3, np.where(second >= 0, second // 3, -1)])
-    edge_corners = np.column_stack([first % 3, np.where(second >= 0, second % 3, -1)])
+    f0, c0 = np.divmod(first, 3)
+    f1, c1 = np.divmod(second, 3)
+    boundary = second < 0
+    f1[boundary] = c1[boundary] = -1
+    edge_faces = np.column_stack([f0, f1])
+    edge_corners = np.column_stack([c0, c1])
     return EdgeTopology(edges, face_edges, edge_faces, edge_corners, counts.astype(np.int64))
 
 
@@ -240,7 +244,7 @@ def _dedupe_pairs(u: np.ndarray, w: np.ndarray, weight: np.ndarray, n: int):
     return keep, key[keep]
 
 
-def _csr_from_sorted(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n: int):
+def csr_from_sorted(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n: int):
     """The ``n × n`` CSR matrix of distinct entries given in row-major order.
 
     The same matrix as ``coo_matrix((values, (rows, cols))).tocsr()``, without its sort.
@@ -319,7 +323,7 @@ def tree_cotree(
         pu, pw = topo.edges[pe, 0], topo.edges[pe, 1]
         key = pu * n_nodes + pw
         values = elen[pe] if method == "shortest" else np.ones(len(pe))
-        G = _csr_from_sorted(pu, pw, values, n_nodes)
+        G = csr_from_sorted(pu, pw, values, n_nodes)
     if method == "shortest":
         dist, pred = dijkstra(G, directed=False, indices=root_node, return_predecessors=True)
     else:
@@ -350,7 +354,7 @@ def tree_cotree(
     # an edge's first face is its lower one, so the sorted keys are in row-major order
     d0, d1 = topo.edge_faces[de, 0], topo.edge_faces[de, 1]
     if (d0 < d1).all():
-        D = _csr_from_sorted(d0, d1, cost[dkeep], m)
+        D = csr_from_sorted(d0, d1, cost[dkeep], m)
     else:
         D = sp.coo_matrix((cost[dkeep], (d0, d1)), shape=(m, m)).tocsr()
     if method == "shortest":
