@@ -342,7 +342,8 @@ def _one_fan_each(F: np.ndarray, topo: EdgeTopology) -> bool:
     """
     m = len(F)
     corners = F.ravel()
-    e = np.flatnonzero(topo.edge_face_count == 2)
+    interior = topo.edge_face_count == 2
+    e = slice(None) if interior.all() else np.flatnonzero(interior)
     s0 = 3 * topo.edge_faces[e, 0] + topo.edge_corners[e, 0]
     s1 = 3 * topo.edge_faces[e, 1] + topo.edge_corners[e, 1]
     # slot 3f + k is the edge opposite corner k, directed from corner k + 1 to corner k + 2;

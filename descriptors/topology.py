@@ -150,13 +150,15 @@ def orientation(F: np.ndarray, topo: EdgeTopology) -> tuple[bool, np.ndarray | N
         ``None`` if not orientable.
     """
     m = len(F)
-    e = np.flatnonzero(topo.interior)
+    interior = topo.interior
+    e = slice(None) if interior.all() else np.flatnonzero(interior)
     f0, f1 = topo.edge_faces[e, 0], topo.edge_faces[e, 1]
     c0, c1 = topo.edge_corners[e, 0], topo.edge_corners[e, 1]
     # the corner after the opposite corner is the start of the directed edge in that face
     corners = np.asarray(F).ravel()
-    d0 = corners[3 * f0 + (c0 + 1) % 3] == topo.edges[e, 0]
-    d1 = corners[3 * f1 + (c1 + 1) % 3] == topo.edges[e, 0]
+    after = np.array([1, 2, 0])
+    d0 = corners[3 * f0 + after[c0]] == topo.edges[e, 0]
+    d1 = corners[3 * f1 + after[c1]] == topo.edges[e, 0]
     same = d0 == d1
     if not same.any():
         # the given winding is already consistent: the sheets never meet and nothing flips

@@ -123,3 +123,32 @@ def test_file_errors(tmp_path):
     (tmp_path / "x.xyz").write_text("1 2 3\n")
     with pytest.raises(MeshError, match="unsupported format"):
         read_mesh(tmp_path / "x.xyz")
+
+
+def _glue(F, a, b):
+    """``F`` with vertex ``b`` replaced by ``a``, renumbered to close the gap."""
+    F = np.where(F == b, a, F)
+    return np.unique(F, return_inverse=True)[1].reshape(F.shape)
+
+
+def test_fan_shortcut_agrees_with_fan_components():
+    from descriptors.mesh import _one_fan_each, nonmanifold_vertices
+    from descriptors.topology import edge_topology
+
+    _, Fs = sphere(2)
+    _, Fc, _ = flat_cylinder(1.0, 1.0, 6, 4)
+    cases = {
+        "sphere": (Fs, True),
+        "cylinder": (Fc, True),
+        "two spheres at a vertex": (np.vstack([Fs, np.where(Fs == 0, 0, Fs + Fs.max())]), False),
+        "sphere pinched": (_glue(Fs, 0, int(Fs.max())), False),
+        "cylinder ends pinched": (_glue(Fc, 0, int(Fc.max())), False),
+        "moebius": (flat_moebius_strip(1.0, 1.0, 6, 4)[1], True),
+    }
+    for name, (F, manifold) in cases.items():
+        topo = edge_topology(F)
+        exact = nonmanifold_vertices(F, topo).size == 0
+        assert exact is manifold, name
+        # the shortcut may only decline, never certify a non-manifold mesh
+        assert not (_one_fan_each(F, topo) and not exact), name
+    assert _one_fan_each(Fs, edge_topology(Fs))

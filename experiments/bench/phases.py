@@ -94,21 +94,24 @@ def read_phases(paths: dict[str, Path], reps: int) -> dict[str, float]:
 
 
 def prepare_phases(V: np.ndarray, F: np.ndarray, reps: int, order: int = 1) -> dict[str, float]:
-    """Seconds of each step of :func:`descriptors.spectra.prepare`, in its order, and in total."""
+    """Seconds of each step of :func:`descriptors.spectra.prepare`, in its order and with what it
+    passes on, and in total."""
     from descriptors.fem import discretize
-    from descriptors.mesh import mesh_info, validate_mesh
+    from descriptors.mesh import mesh_info, validate_and_measure
     from descriptors.spectra import prepare
     from descriptors.topology import tree_cotree
 
     out = {}
-    out["validate_mesh"], (V, F, L, topo) = _median_time(
-        lambda: validate_mesh(V, F, return_topology=True), reps, "validate_mesh"
+    out["validate_mesh"], (V, F, L, topo, area) = _median_time(
+        lambda: validate_and_measure(V, F), reps, "validate_mesh"
     )
     out["mesh_info"], _ = _median_time(
-        lambda: mesh_info(F, L, topo, components=1), reps, "mesh_info"
+        lambda: mesh_info(F, L, topo, components=1, area=area), reps, "mesh_info"
     )
     out["tree_cotree"], _ = _median_time(lambda: tree_cotree(F, L, topo), reps, "tree_cotree")
-    out["discretize"], _ = _median_time(lambda: discretize(F, L, order, topo), reps, "discretize")
+    out["discretize"], _ = _median_time(
+        lambda: discretize(F, L, order, topo, area=area), reps, "discretize"
+    )
     out["prepare"], _ = _median_time(lambda: prepare(V, F, order), reps, "prepare")
     return out
 
