@@ -238,9 +238,11 @@ def validate_and_measure(
 
     if lengths is None:
         # per edge, then per face: the same numbers as edge_lengths(V, F) (only the sign of
-        # each difference changes), at half the work
-        ev = V[topo.edges[:, 1]] - V[topo.edges[:, 0]]
-        L = np.linalg.norm(ev, axis=1)[topo.face_edges]
+        # each difference changes, and the squares are summed in norm's order), at a
+        # fraction of the work
+        ev = V.take(topo.edges[:, 1], axis=0) - V.take(topo.edges[:, 0], axis=0)
+        ev *= ev
+        L = np.sqrt((ev[:, 0] + ev[:, 1]) + ev[:, 2])[topo.face_edges]
     else:
         L = np.asarray(lengths, dtype=np.float64)
         if L.shape != F.shape:
@@ -249,7 +251,11 @@ def validate_and_measure(
             raise MeshError("edge lengths must be finite and positive")
     small, mid, large = _sorted_rows(L)
     area = _heron(large, mid, small)
-    scale = (np.ptp(V, axis=0) ** 2).sum() if lengths is None else (L.max() ** 2)
+    if lengths is None:
+        # np.ptp(V, axis=0) column by column: the same numbers, several times faster
+        scale = (np.array([np.ptp(V[:, i]) for i in range(3)]) ** 2).sum()
+    else:
+        scale = L.max() ** 2
     degenerate = np.flatnonzero(~(area > DEGENERATE_AREA * scale))
     if degenerate.size:
         f = int(degenerate[0])
