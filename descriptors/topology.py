@@ -251,9 +251,11 @@ def csr_from_sorted(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n: i
 
     The same matrix as ``coo_matrix((values, (rows, cols))).tocsr()``, without its sort.
     """
-    indptr = np.zeros(n + 1, dtype=np.int32)
+    # the index type scipy would choose
+    itype = np.int32 if max(n, len(rows)) < np.iinfo(np.int32).max else np.int64
+    indptr = np.zeros(n + 1, dtype=itype)
     np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
-    return sp.csr_matrix((values, cols.astype(np.int32), indptr), shape=(n, n))
+    return sp.csr_matrix((values, cols.astype(itype), indptr), shape=(n, n))
 
 
 def tree_cotree(
