@@ -189,12 +189,14 @@ def eigensolve(
         the block method, a column of the start block.
     ncv : int, optional
         Krylov basis size (ARPACK default ``max(2k + 1, 20)``; block default
-        ``2k + 8 block``).
+        ``2k + 4 block``).
     method : {"auto", "block", "arpack"}
         ``"auto"``: the block method on a CHOLMOD factor (falling back to ARPACK if it does
         not converge), ARPACK on a SuperLU factor.
     block : int
-        Block size of the block method.
+        Block size of the block method. ``"auto"`` doubles it and solves again while a cluster
+        of equal eigenvalues (to 1e-8) is as large as the block: a block Krylov space sees at
+        most ``block`` copies of an exactly repeated eigenvalue.
     X0 : (n, p) array, optional
         Warm start (e.g. the previous frame's eigenvectors); ARPACK uses the sum of its
         columns as ``v0``.
@@ -242,24 +244,32 @@ def eigensolve(
     # the spectrum, after CHOLMOD refused it): there "auto" keeps to ARPACK, the reference.
     use_block = method == "block" or (method == "auto" and fac.kind == "cholmod")
     if use_block and k + 3 * block <= n:
-        attempts += 1
         if X0 is None and v0 is not None:
             X0 = np.asarray(v0, dtype=np.float64).reshape(n, 1)
+        Bcsr = B.tocsr()  # the block products run row-wise over several vectors
         try:
-            Bcsr = B.tocsr()  # the block products run row-wise over several vectors
-            theta, X, _ = block_krylov_schur(
-                Bcsr,
-                fac.solve,
-                k,
-                block=block,
-                ncv=ncv,
-                tol=tol if tol > 0 else BLOCK_TOL,
-                maxiter=maxiter,
-                X0=X0,
-            )
-            lam = shift + 1.0 / theta
-            idx = np.argsort(lam)
-            lam, X, res = _polish(A.tocsr(), Bcsr, lam[idx], X[:, idx], shift, fac)
+            while True:
+                attempts += 1
+                theta, X, _ = block_krylov_schur(
+                    Bcsr,
+                    fac.solve,
+                    k,
+                    block=block,
+                    ncv=ncv,
+                    tol=tol if tol > 0 else BLOCK_TOL,
+                    maxiter=maxiter,
+                    X0=X0,
+                )
+                lam = shift + 1.0 / theta
+                idx = np.argsort(lam)
+                lam, X = lam[idx], X[:, idx]
+                # a cluster as wide as the block may hide more copies of the eigenvalue
+                wide = largest_cluster(lam) >= block and k + 6 * block <= n
+                if not wide or method == "block":
+                    break
+                log.info("a cluster fills a block of %d: again with %d", block, 2 * block)
+                block *= 2
+            lam, X, res = _polish(A.tocsr(), Bcsr, lam, X, shift, fac)
             return _result(lam, X, res, shift, fac, attempts, "block", t_start)
         except KrylovError as exc:
             if method == "block":
@@ -268,6 +278,19 @@ def eigensolve(
     if v0 is None and X0 is not None:
         v0 = np.asarray(X0, dtype=np.float64).reshape(n, -1).sum(axis=1)
     return _arpack(A, B, k, shift, fac, tol, v0, ncv, maxiter, attempts, t_start)
+
+
+def largest_cluster(lam: np.ndarray, rtol: float = 1e-8) -> int:
+    """Size of the largest run of sorted eigenvalues equal to ``rtol`` (relative)."""
+    if lam.size < 2:
+        return int(lam.size)
+    scale = np.maximum(np.abs(lam[1:]), 1e-8 * float(np.abs(lam).max()))
+    same = np.diff(lam) <= rtol * scale
+    best = run = 1
+    for s in same:
+        run = run + 1 if s else 1
+        best = max(best, run)
+    return best
 
 
 def _result(lam, X, res, shift, fac, attempts, method, t_start) -> EigenResult:

@@ -32,11 +32,12 @@ import scipy.sparse as sp
 
 log = logging.getLogger(__name__)
 
-# CHOLMOD (cholespy) solves 4-64 right-hand sides at about the same cost per column; blocks of
-# 8 converged in the fewest column solves among 8/12/16 on the 100k sphere and genus-2 meshes,
-# and a block must not be smaller than the largest multiplicity expected (8 on a square flat
-# torus) for the Krylov space to see a whole eigenspace at once.
-DEFAULT_BLOCK = 8
+# Blocks of 4: CHOLMOD (cholespy, a simplicial factor) solves 4-16 right-hand sides at about
+# the same cost per column, 2x cheaper than one; and on the 100k sphere and the 89k genus-2
+# bundles blocks of 4 converged in fewer column solves than 6, 8, 12 or 16 (232 vs 264-352 and
+# 192 vs 216-352, with a similar basis). A block sees at most ``block`` copies of an exactly
+# repeated eigenvalue, so eigensolve retries with a wider block when a cluster fills one.
+DEFAULT_BLOCK = 4
 
 # DGKS: reorthogonalize again when the pass removed more than this fraction of the norm.
 _DGKS = 0.7
@@ -125,7 +126,7 @@ def block_krylov_schur(
     block : int
         Right-hand sides per solve.
     ncv : int, optional
-        Largest basis size before a thick restart (default ``2k + 8 block``).
+        Largest basis size before a thick restart (default ``2k + 4 block``).
     tol : float
         A Ritz pair is converged when ``‖T x − θ x‖_B <= tol·θ``.
     maxiter : int, optional
@@ -160,7 +161,7 @@ def block_krylov_schur(
         m = max(1, b // 2)
         start[:, :m] = X0 @ rng.standard_normal((X0.shape[1], m))
     if ncv is None:
-        ncv = 2 * k + 8 * b
+        ncv = 2 * k + 4 * b
     ncv = min(n, max(ncv, k + 2 * b))
     if maxiter is None:
         maxiter = max(100, 40 * k // b)
