@@ -309,8 +309,9 @@ def _polish(A, B, lam, X, shift, fac):
 
     A Ritz vector of the shift-invert operator carries rounding in its high-frequency part,
     which ``A`` amplifies by up to λ_max; one more application of ``(A − σB)^{-1} B`` damps
-    it by λ/λ_max. The polished vectors and the others are then put through Rayleigh–Ritz
-    together, so the result stays B-orthonormal and sorted.
+    it by λ/λ_max. The polished vectors are made B-orthogonal to the others and put through
+    Rayleigh–Ritz among themselves: their coupling to the others through A is those others'
+    residuals (below the target), so leaving it out moves no residual above the target.
     """
     AX, BX = A @ X, B @ X
     res = _residual_norms(AX, BX, lam, shift)
@@ -327,13 +328,16 @@ def _polish(A, B, lam, X, shift, fac):
     L = np.linalg.cholesky(0.5 * (M + M.T))
     Li = sla.solve_triangular(L, np.eye(L.shape[0]), lower=True).T
     Y, BY = Y @ Li, BY @ Li
-    X[:, bad], AX[:, bad], BX[:, bad] = Y, A @ Y, BY
-    H = X.T @ AX
+    AY = A @ Y
+    H = Y.T @ AY
     mu, U = np.linalg.eigh(0.5 * (H + H.T))
-    X, AX, BX = X @ U, AX @ U, BX @ U
-    res = _residual_norms(AX, BX, mu, shift)
+    X[:, bad], lam = Y @ U, lam.copy()
+    lam[bad] = mu
+    res = res.copy()
+    res[bad] = _residual_norms(AY @ U, BY @ U, mu, shift)
+    order = np.argsort(lam, kind="stable")
     log.debug("polished %d eigenpairs; max residual %.1e", bad.size, res.max())
-    return mu, X, res
+    return lam[order], np.ascontiguousarray(X[:, order]), res[order]
 
 
 def _residual_norms(AX, BX, lam, shift) -> np.ndarray:
