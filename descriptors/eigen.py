@@ -168,6 +168,7 @@ def eigensolve(
     block: int = DEFAULT_BLOCK,
     X0: np.ndarray | None = None,
     maxiter: int | None = None,
+    exact: np.ndarray | None = None,
 ) -> EigenResult:
     """The ``k`` eigenpairs of A f = λ B f nearest to ``shift`` (the smallest, for σ below them).
 
@@ -202,6 +203,11 @@ def eigensolve(
         columns as ``v0``.
     maxiter : int, optional
         Block method: maximum block solves; ARPACK: maximum restarts (then no retry).
+    exact : (n, p) array, optional
+        Exact eigenvectors known in advance (the constant function of a trivial bundle with
+        Neumann conditions): the block method locks them from the start instead of
+        rediscovering them, and their eigenvalues are their Rayleigh quotients. Left to
+        ARPACK and the dense path otherwise.
 
     Returns
     -------
@@ -247,6 +253,7 @@ def eigensolve(
         if X0 is None and v0 is not None:
             X0 = np.asarray(v0, dtype=np.float64).reshape(n, 1)
         Bcsr = B.tocsr()  # the block products run row-wise over several vectors
+        locked = None if exact is None else _exact_pairs(A, Bcsr, exact, shift)
         try:
             while True:
                 attempts += 1
@@ -259,6 +266,7 @@ def eigensolve(
                     tol=tol if tol > 0 else BLOCK_TOL,
                     maxiter=maxiter,
                     X0=X0,
+                    locked=locked,
                 )
                 lam = shift + 1.0 / theta
                 idx = np.argsort(lam)
@@ -278,6 +286,17 @@ def eigensolve(
     if v0 is None and X0 is not None:
         v0 = np.asarray(X0, dtype=np.float64).reshape(n, -1).sum(axis=1)
     return _arpack(A, B, k, shift, fac, tol, v0, ncv, maxiter, attempts, t_start)
+
+
+def _exact_pairs(A, B, V, shift) -> tuple[np.ndarray, np.ndarray]:
+    """θ = 1/(λ − σ) and B-orthonormal vectors of known exact eigenvectors ``V``."""
+    V = np.asarray(V, dtype=np.float64).reshape(A.shape[0], -1)
+    M = V.T @ (B @ V)
+    L = np.linalg.cholesky(0.5 * (M + M.T))
+    V = sla.solve_triangular(L, V.T, lower=True).T
+    H = V.T @ (A @ V)
+    lam, U = np.linalg.eigh(0.5 * (H + H.T))
+    return 1.0 / (lam - shift), np.ascontiguousarray(V @ U)
 
 
 def largest_cluster(lam: np.ndarray, rtol: float = 1e-8) -> int:

@@ -112,6 +112,7 @@ def block_krylov_schur(
     maxiter: int | None = None,
     X0: np.ndarray | None = None,
     seed: int = 0,
+    locked: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, int]:
     """The ``k`` eigenpairs of T = solve∘B (self-adjoint in the B-inner product) of largest |θ|.
 
@@ -136,6 +137,10 @@ def block_krylov_schur(
         columns fill half the first block, random vectors the rest.
     seed : int
         Seed of the random start.
+    locked : (theta, X), optional
+        Eigenpairs known exactly (``X`` B-orthonormal, ``T X = X diag(theta)``), e.g. the
+        constant function of the trivial bundle: they are locked from the start and count
+        among the ``k``.
 
     Returns
     -------
@@ -168,13 +173,22 @@ def block_krylov_schur(
     cap = ncv + 2 * b
     # Column j of the F-ordered basis is contiguous, so Q[:, :m] is one contiguous block and
     # every product with it is a single BLAS-3 call without copies.
+    nl = 0  # locked Ritz vectors at the front of Q
+    if locked is not None:
+        theta_l, X_l = np.asarray(locked[0], dtype=np.float64), np.asarray(locked[1])
+        nl = X_l.shape[1]
+        cap += nl
     Q = np.zeros((n, cap), order="F")
     G = np.zeros((cap, cap))
-    Wn, BQp, _ = _chol_qr(start, B @ start, B, Q[:, :0], rng)
-    Q[:, :b] = Wn
-    nl = 0  # locked Ritz vectors at the front of Q
-    loc0 = 0  # first column with structurally nonzero coefficients
-    ndone, nq, steps = 0, b, 0
+    if nl:
+        Q[:, :nl] = X_l
+        G[:nl, :nl] = np.diag(theta_l)
+        for _ in range(2):
+            start -= Q[:, :nl] @ (Q[:, :nl].T @ (B @ start))
+    Wn, BQp, _ = _chol_qr(start, B @ start, B, Q[:, :nl], rng)
+    Q[:, nl : nl + b] = Wn
+    loc0 = nl  # first column with structurally nonzero coefficients
+    ndone, nq, steps = nl, nl + b, 0
     while True:
         bs = nq - ndone
         W = solve(BQp)

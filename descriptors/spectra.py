@@ -297,6 +297,10 @@ def solve_bundle(
         X0 = np.asarray(X0)[keep]
     if A.shape[0] > DENSE_LIMIT:  # the dense path is small by construction
         check_memory(A, k=k, what=f"A - sigma B of bundle {chi or '(trivial)'}")
+    if "1" not in chi and keep is None:
+        # the trivial bundle with Neumann conditions: the constants are an exact eigenspace
+        # (λ = 0; the basis is a partition of unity, one component after validation)
+        eigen_options.setdefault("exact", np.ones(n))
     res = eigensolve(A, B, k, sigma, factorization=factorization, X0=X0, **eigen_options)
     X = res.eigenvectors
     if keep is not None:
