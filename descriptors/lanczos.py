@@ -16,7 +16,8 @@ Where the dense work goes, and why it is shaped this way (measured at n = 100k, 
 - What is left is rounding, along every basis vector: a single classical Gram–Schmidt pass
   over the whole basis removes it (two reads of the basis, BLAS-3), and a second pass runs
   only when that pass removed a noticeable part of the norm (the DGKS criterion). Two full
-  passes per step, as a plain block Lanczos does, cost twice as much for nothing.
+  passes per step, as a plain block Lanczos does, cost twice as much for nothing. Every
+  other step the pass leaves out the older active columns, where rounding grows slowly.
 - The basis is bounded (thick restart); converged Ritz vectors are locked at a restart, so
   the restart's basis rotation only touches the active part.
 """
@@ -41,10 +42,32 @@ DEFAULT_BLOCK = 4
 
 # DGKS: reorthogonalize again when the pass removed more than this fraction of the norm.
 _DGKS = 0.7
+# What a pass removes along an old active column is rounding, ~1e-13 of the new vector on
+# both benchmark meshes; left in place for one step it stays as a loss of orthogonality of
+# that order, which moves the k-th Ritz value by about that times (largest θ / k-th θ). So
+# every other pass may leave the old active columns out (30 % less reading of the basis,
+# eigenvalues unchanged to 3e-15, measured) while that ratio is at most this. The locked
+# columns and the last two blocks are always in the pass. A dominant θ (the trivial bundle's
+# λ0 = 0 when it is not locked from the start) keeps every pass full until it is locked.
+_SKIP_RATIO = 200.0
 
 
 class KrylovError(RuntimeError):
     """The block Krylov–Schur iteration did not converge."""
+
+
+def _inner(Q: np.ndarray, W: np.ndarray) -> np.ndarray:
+    """``Qᵀ W`` for an F-ordered basis block and a C-ordered block of a few columns.
+
+    Written as ``(Wᵀ Q)ᵀ``: OpenBLAS streams the basis 1.4× faster in that form (9.4 vs
+    13.0 ms at n = 100k, 120 x 4, one thread, measured).
+    """
+    return (W.T @ Q).T
+
+
+def _subtract(W: np.ndarray, Q: np.ndarray, h: np.ndarray) -> None:
+    """``W −= Q h`` in place, as ``(hᵀ Qᵀ)ᵀ``: 1.8× faster than ``Q @ h`` here (7.0 vs 12.7 ms)."""
+    W -= (h.T @ Q.T).T
 
 
 def _chol_qr(
@@ -188,6 +211,7 @@ def block_krylov_schur(
     Wn, BQp, _ = _chol_qr(start, B @ start, B, Q[:, :nl], rng)
     Q[:, nl : nl + b] = Wn
     loc0 = nl  # first column with structurally nonzero coefficients
+    ratio = np.inf  # largest active |θ| over the k-th: how fast rounding along Q grows
     ndone, nq, steps = nl, nl + b, 0
     while True:
         bs = nq - ndone
@@ -195,18 +219,27 @@ def block_krylov_schur(
         steps += 1
         # Structural coefficients, known from G by the B-symmetry of T.
         if ndone > loc0:
-            W -= Q[:, loc0:ndone] @ G[ndone:nq, loc0:ndone].T
+            _subtract(W, Q[:, loc0:ndone], G[ndone:nq, loc0:ndone].T)
         alpha = BQp.T @ W
         alpha = 0.5 * (alpha + alpha.T)
         W -= Q[:, ndone:nq] @ alpha
         G[loc0:ndone, ndone:nq] = G[ndone:nq, loc0:ndone].T
         G[ndone:nq, ndone:nq] = alpha
-        # Rounding left along the whole basis: one CGS pass, a second one if DGKS asks.
-        for _ in range(3):
+        # Rounding left along the basis: one CGS pass, a second one if DGKS asks. Every other
+        # step the first pass leaves out the older active columns (see _SKIP_RATIO).
+        partial = steps % 2 == 0 and loc0 > nl and ratio <= _SKIP_RATIO
+        for it in range(3):
             BW = B @ W
-            h = Q[:, :nq].T @ BW
             before = np.einsum("ij,ij->j", W, BW)
-            W -= Q[:, :nq] @ h
+            if it == 0 and partial:
+                h = np.zeros((nq, bs))
+                h[:nl] = _inner(Q[:, :nl], BW)
+                h[loc0:nq] = _inner(Q[:, loc0:nq], BW)
+                _subtract(W, Q[:, :nl], h[:nl])
+                _subtract(W, Q[:, loc0:nq], h[loc0:nq])
+            else:
+                h = _inner(Q[:, :nq], BW)
+                _subtract(W, Q[:, :nq], h)
             G[:nq, ndone:nq] += h
             after = before - np.einsum("ij,ij->j", h, h)
             if np.all(after > _DGKS**2 * before):
@@ -226,11 +259,12 @@ def block_krylov_schur(
         order = np.argsort(-np.abs(theta), kind="stable")
         theta, Y = theta[order], Y[:, order]
         ka = k - nl
+        ratio = abs(theta[0]) / max(abs(theta[ka - 1]), 1e-300)
         res = np.linalg.norm(G[ndone:nq, nl:ndone] @ Y[:, :ka], axis=0)
         ok = res <= tol * np.abs(theta[:ka])
         nconv = ka if ok.all() else int(np.argmin(ok))
         if nconv >= ka:
-            X = np.hstack([Q[:, :nl], Q[:, nl:ndone] @ Y[:, :ka]])
+            X = np.hstack([Q[:, :nl], (Y[:, :ka].T @ Q[:, nl:ndone].T).T])
             th = np.concatenate([np.diag(G)[:nl], theta[:ka]])
             order = np.argsort(-np.abs(th), kind="stable")
             return th[order], X[:, order], steps
