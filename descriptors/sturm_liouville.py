@@ -31,6 +31,8 @@ __all__ = [
     "sturm_liouville_eigenvalues",
     "surface_of_revolution_eigenvalues",
     "torus_of_revolution_eigenvalues",
+    "quasi_periodic_sturm_liouville_eigenvalues",
+    "torus_of_revolution_u1_eigenvalues",
 ]
 
 # Below this many unknowns a dense generalized solver is faster and more robust than Lanczos.
@@ -270,3 +272,82 @@ def torus_of_revolution_eigenvalues(
         return R + r * np.cos(t / r)
 
     return surface_of_revolution_eigenvalues(weight, 2.0 * np.pi * r, chi, k, n_elements, order)
+
+
+def quasi_periodic_sturm_liouville_eigenvalues(
+    w: Callable[[np.ndarray], np.ndarray],
+    L: float,
+    beta: float,
+    k: int,
+    n_elements: int,
+    phase: float,
+    order: int = 2,
+) -> np.ndarray:
+    """Smallest eigenvalues of ``−(w u′)′ + (β²/w) u = λ w u`` with ``u(L) = e^{2πi a} u(0)``.
+
+    The complex analogue of :func:`sturm_liouville_eigenvalues`: the basis function of the
+    identified end node, seen from the last element, is multiplied by ``e^{2πi a}``, so the
+    matrices are Hermitian (``a = phase``; 0 is periodic, ½ antiperiodic).
+
+    Returns
+    -------
+    numpy.ndarray
+        (k,) ascending eigenvalues.
+    """
+    if n_elements < 3:
+        raise ValueError("n_elements must be at least 3")
+    A, B = sturm_liouville_matrices(w, L, beta, n_elements, False, order)
+    ndof = A.shape[0]
+    if k < 1 or k > ndof:
+        raise ValueError(f"k must be in [1, {ndof}] for this discretization, got {k}")
+    # Node 0 couples to the other nodes of the last element only through that element (with
+    # at least 3 elements the first one shares no node with them), so re-phasing those
+    # entries is the quasi-periodic assembly: H_pq = conj(g_p) g_q K_pq with g = e^{2πia}
+    # on the end node.
+    g = np.exp(2j * np.pi * phase)
+    last = np.arange(ndof - order, ndof)
+    out = []
+    for M in (A, B):
+        D = M.toarray().astype(complex)
+        D[last, 0] *= g
+        D[0, last] *= np.conj(g)
+        out.append(D)
+    vals = scipy.linalg.eigh(out[0], out[1], eigvals_only=True, subset_by_index=[0, k - 1])
+    return np.sort(vals)
+
+
+def torus_of_revolution_u1_eigenvalues(
+    R: float,
+    r: float,
+    phases: tuple[float, float],
+    k: int,
+    n_elements: int = 200,
+    order: int = 3,
+) -> np.ndarray:
+    """First ``k`` eigenvalues of the flat U(1) bundle of the torus of revolution.
+
+    ``phases = (a1, a2)``: holonomy ``e^{2πi a1}`` along the parallel (around the axis) and
+    ``e^{2πi a2}`` along the meridian. Separation gives ``e^{iβφ} u(t)`` with
+    ``β ∈ Z + a1`` (each once) and ``u(L) = e^{2πi a2} u(0)``.
+    """
+    if not R > r > 0:
+        raise ValueError("need R > r > 0")
+    a1, a2 = (float(x) % 1.0 for x in phases)
+
+    def weight(t: np.ndarray) -> np.ndarray:
+        return R + r * np.cos(t / r)
+
+    L = 2.0 * np.pi * r
+    collected: list[np.ndarray] = []
+    count = 0
+    # |β| in increasing order: a1, 1 - a1, 1 + a1, 2 - a1, ...
+    betas = sorted({abs(j + a1) for j in range(-k - 1, k + 2)})
+    for beta in betas:
+        vals = quasi_periodic_sturm_liouville_eigenvalues(weight, L, beta, k, n_elements, a2, order)
+        if count >= k and vals[0] > np.sort(np.concatenate(collected))[k - 1]:
+            break
+        # β and −β give the same 1-D problem; Z + a1 holds both only when a1 is 0 or ½
+        mult = sum(1 for j in range(-k - 1, k + 2) if np.isclose(abs(j + a1), beta))
+        collected.append(np.repeat(vals, mult))
+        count += mult * len(vals)
+    return np.sort(np.concatenate(collected))[:k]
