@@ -16,7 +16,17 @@ from . import __version__
 
 # Each module in bundledna.commands provides ``register(subparsers)``, which adds its parser
 # and sets ``func`` (called with the parsed arguments, returning an exit status).
-COMMANDS = ("spectrum", "demo", "hks", "index", "query", "evaluate", "cycles", "experiment")
+COMMANDS = (
+    "spectrum",
+    "flow",
+    "demo",
+    "hks",
+    "index",
+    "query",
+    "evaluate",
+    "cycles",
+    "experiment",
+)
 
 
 class UsageError(Exception):

@@ -43,6 +43,13 @@ def register(sub) -> None:
         metavar="N",
         help="N log-spaced automatic times (default 10)",
     )
+    p.add_argument(
+        "--holonomy",
+        default=None,
+        metavar="A0,A1,...",
+        help="the HKS sum_k exp(-t lambda_k) |f_k(x)|^2 of one flat U(1) bundle instead of "
+        "--bundle: a holonomy phase per generator (fraction of a turn, modulo 1)",
+    )
     p.add_argument("--k", type=int, default=100, help="eigenpairs per bundle (default 100)")
     p.add_argument(
         "--order",
@@ -201,7 +208,10 @@ def run(args) -> int:
     V, F = load_mesh(args.mesh, largest_component=args.largest_component, weld=args.weld)
     problem = prepare(V, F, order=args.order, generators=args.generators)
     info = problem.info
-    chis = select_bundles(args.bundle, info.beta, MAX_ALL_BETA)
+    if args.holonomy is not None:
+        spectra, chis = _holonomy_spectra(args, problem)
+    else:
+        chis = select_bundles(args.bundle, info.beta, MAX_ALL_BETA)
     if args.ply_bundle is not None and args.ply_bundle not in chis:
         raise ValueError(f"--ply-bundle {args.ply_bundle!r} is not among the selected bundles")
     print(
@@ -213,7 +223,8 @@ def run(args) -> int:
     def progress(i, n, chi):
         print(f"  bundle {i + 1}/{n} chi={chi or '(none)'}", file=sys.stderr)
 
-    spectra = solve_bundles(problem, args.k, chis, progress=progress, workers=args.jobs)
+    if args.holonomy is None:
+        spectra = solve_bundles(problem, args.k, chis, progress=progress, workers=args.jobs)
     if times is None:
         times = common_auto_times(spectra, 10 if args.auto is None else args.auto)
     if args.time_index is not None and not -len(times) <= args.time_index < len(times):
@@ -270,3 +281,22 @@ def run(args) -> int:
         file=sys.stderr,
     )
     return 0
+
+
+def _holonomy_spectra(args, problem):
+    """The one flat U(1) bundle of ``--holonomy``, shaped like ``Spectra`` for the HKS.
+
+    The HKS needs |f_k|² only, which does not depend on the gauge: the bundle's entry holds
+    the moduli of the complex eigenvectors, whose squares are those densities.
+    """
+    from types import SimpleNamespace
+
+    from descriptors.holonomy import check_phases, holonomy_spectrum
+
+    phases = check_phases(problem, args.holonomy)
+    s = holonomy_spectrum(problem, phases, args.k)
+    label = "holonomy=" + ",".join(f"{a:.6g}" for a in phases)
+    bundle = SimpleNamespace(
+        chi=label, trivial=False, eigenvalues=s.eigenvalues, eigenvectors=np.abs(s.eigenvectors)
+    )
+    return SimpleNamespace(bundles=(bundle,)), [label]

@@ -28,6 +28,14 @@ def register(sub) -> None:
         "one character per generator",
     )
     p.add_argument(
+        "--holonomy",
+        default=None,
+        metavar="A0,A1,...",
+        help="one flat U(1) bundle instead of the real ones: a holonomy phase per generator "
+        "(fraction of a turn, modulo 1), in the order of the JSON's 'generators'; 0 and 1/2 "
+        "are the real bundles; other phases need an orientable surface",
+    )
+    p.add_argument(
         "--bc",
         default="neumann",
         help="boundary condition: neumann (default), dirichlet, or one per boundary "
@@ -57,6 +65,8 @@ def run(args) -> int:
     V, F = load_mesh(args.mesh, largest_component=args.largest_component, weld=args.weld)
     problem = prepare(V, F, order=args.order, generators=args.generators, bc=args.bc)
     info = problem.info
+    if args.holonomy is not None:
+        return _run_holonomy(args, problem, t0)
     max_beta = MAX_ALL_BETA if args.max_beta is None else args.max_beta
     chis = select_bundles(args.bundles, info.beta, max_beta)
     print(
@@ -89,6 +99,39 @@ def run(args) -> int:
         + ", ".join(f"{b.chi or '-'}={b.eigenvalues[0]:.6g}" for b in spectra.bundles[:8])
         + (" ..." if len(spectra.bundles) > 8 else "")
         + f"; max residual {worst:.1e}",
+        file=sys.stderr,
+    )
+    return 0
+
+
+def _run_holonomy(args, problem, t0: float) -> int:
+    """``--holonomy``: the spectrum of one flat U(1) bundle, in the ``spectrum`` schema."""
+    from descriptors.holonomy import check_phases, holonomy_spectrum
+    from descriptors.mesh_io import display_path
+
+    info = problem.info
+    phases = check_phases(problem, args.holonomy)
+    print(
+        f"{display_path(args.mesh)}: {info.vertices} vertices, {info.faces} faces, "
+        f"genus {info.genus}, beta {info.beta}; holonomy {phases.tolist()}, P{args.order}, "
+        f"k={args.k}",
+        file=sys.stderr,
+    )
+    s = holonomy_spectrum(problem, phases, args.k, keep_eigenvectors=False)
+    doc = {
+        "mesh": {"path": str(args.mesh), **info.as_dict()},
+        "order": problem.order,
+        "k": args.k,
+        "boundary_condition": problem.boundary_condition_label,
+        "generators": [g.as_dict() for g in problem.generators.generators],
+        "bundles": [s.as_dict()],
+        "seconds": time.perf_counter() - t0,
+    }
+    write_json(doc, args.json)
+    print(
+        f"done in {doc['seconds']:.2f} s; lowest eigenvalue {s.eigenvalues[0]:.6g} "
+        f"({'real bundle ' + repr(s.chi) if s.real else 'complex'}); max residual "
+        f"{float(s.residuals.max()):.1e}",
         file=sys.stderr,
     )
     return 0
