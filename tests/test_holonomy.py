@@ -92,7 +92,7 @@ def test_matrices_are_hermitian_and_positive_definite():
 @pytest.mark.parametrize(
     "order, levels, expected, final",
     [
-        (1, (8, 16, 32), 2.0, 3e-2),
+        (1, (12, 24, 48), 2.0, 1.5e-2),
         (2, (6, 12, 24), 4.0, 3e-4),
         (3, (4, 8, 16), 6.0, 1e-5),
     ],
@@ -107,7 +107,8 @@ def test_flat_torus_converges_to_the_analytic_spectrum(order, levels, expected, 
         errs.append(rel_err(s.eigenvalues, flat_torus_u1_eigenvalues(A_T, B_T, h, k)))
         hs.append(1.0 / n)
     rate = np.polyfit(np.log(hs), np.log(errs), 1)[0]
-    assert abs(rate - expected) < 0.4, (errs, rate)
+    # measured: P1 1.87, P2 3.78, P3 5.91 (pre-asymptotic at the coarsest level)
+    assert abs(rate - expected) < 0.35, (errs, rate)
     assert errs[-1] < final, errs
 
 
