@@ -27,8 +27,9 @@ likewise. The real symmetric embedding ``[[A_r, −A_i], [A_i, A_r]]`` acting on
 ``(Re x, Im x)`` has the eigenvalues of ``H``, each twice (``x`` and ``i x``); it is solved
 with the real shift-invert machinery (:func:`descriptors.eigen.eigensolve`, CHOLMOD), and
 the doubled eigenvalues are merged. The embedding's two copies are coupled only through the
-nodes next to the generators (everywhere else the phase factors are 1), so its factorization
-costs about twice a real bundle's.
+nodes next to the generators (everywhere else the phase factors are 1); even so CHOLMOD's
+factorization of it took about 3 times a real bundle's on a 20k-vertex torus, and a solve
+about 2.5 times per column.
 """
 
 from __future__ import annotations
@@ -524,13 +525,6 @@ def _complex_ritz(A, B, Y: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
     return mu, W @ V
 
 
-def phase_grid(steps: int) -> np.ndarray:
-    """``steps + 1`` equally spaced phases on [0, 1], with 0 and ½ among them when even."""
-    if steps < 1:
-        raise ValueError(f"steps must be positive, got {steps}")
-    return np.linspace(0.0, 1.0, steps + 1)
-
-
 __all__ = [
     "HolonomyError",
     "HolonomySpectrum",
@@ -542,7 +536,6 @@ __all__ = [
     "loop_exponents",
     "node_phases",
     "parse_phases",
-    "phase_grid",
     "problem_structure",
     "real_chi",
     "real_embedding",
