@@ -183,6 +183,26 @@ def load_mesh(
     return V, F
 
 
+def read_problem(
+    path: str | os.PathLike,
+    order: int = 1,
+    generators: str = "shortest",
+    bc: str | Sequence[str] = "neumann",
+    largest_component: bool = False,
+    weld: float | bool | None = None,
+) -> BundleProblem:
+    """Read a mesh file and :func:`prepare` it: ``load_mesh`` then ``prepare``, validating once.
+
+    Validation at 100k vertices costs about 0.1 s; ``load_mesh`` followed by ``prepare``
+    pays it twice.
+    """
+    V, F = read_mesh(path)
+    if weld_tolerance(weld) is not None:
+        w = weld_vertices(V, F, weld_tolerance(weld), name=display_path(path))
+        V, F = w.V, w.F
+    return prepare(V, F, order, generators=generators, bc=bc, largest_component=largest_component)
+
+
 def prepare(
     V: np.ndarray,
     F: np.ndarray,

@@ -73,15 +73,21 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from descriptors.nodal import geometry_aware_generators
-    from descriptors.spectra import load_mesh, prepare
+    from descriptors.spectra import read_problem
 
     if args.k < 1:
         raise ValueError(f"--k must be positive, got {args.k}")
     if args.max_bundles < 0:
         raise ValueError(f"--max-bundles must be >= 0, got {args.max_bundles}")
     t0 = time.perf_counter()
-    V, F = load_mesh(args.mesh, largest_component=args.largest_component, weld=args.weld)
-    problem = prepare(V, F, order=args.order, generators=args.generators, bc=args.bc)
+    problem = read_problem(
+        args.mesh,
+        order=args.order,
+        generators=args.generators,
+        bc=args.bc,
+        largest_component=args.largest_component,
+        weld=args.weld,
+    )
     info = problem.info
     if info.beta == 0:
         raise ValueError(f"{args.mesh} has beta = 0: no nontrivial bundle, no cycles")

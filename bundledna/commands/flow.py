@@ -112,15 +112,21 @@ def plot_flow(
 def run(args) -> int:
     from descriptors.holonomy import check_phases, holonomy_spectrum, real_chi
     from descriptors.mesh_io import display_path
-    from descriptors.spectra import load_mesh, prepare
+    from descriptors.spectra import read_problem
 
     if args.k < 1:
         raise ValueError(f"--k must be positive, got {args.k}")
     if args.steps < 1:
         raise ValueError(f"--steps must be positive, got {args.steps}")
     t0 = time.perf_counter()
-    V, F = load_mesh(args.mesh, largest_component=args.largest_component, weld=args.weld)
-    problem = prepare(V, F, order=args.order, generators=args.generators, bc=args.bc)
+    problem = read_problem(
+        args.mesh,
+        order=args.order,
+        generators=args.generators,
+        bc=args.bc,
+        largest_component=args.largest_component,
+        weld=args.weld,
+    )
     info = problem.info
     if not 0 <= args.generator < info.beta:
         raise ValueError(

@@ -200,13 +200,18 @@ def write_ply(
 
 def run(args) -> int:
     from descriptors.heat import heat_kernel_signature
-    from descriptors.spectra import MAX_ALL_BETA, load_mesh, prepare, select_bundles, solve_bundles
+    from descriptors.spectra import MAX_ALL_BETA, read_problem, select_bundles, solve_bundles
 
     ext = _check_args(args)
     times = _parse_times(args.times) if args.times is not None else None
     t0 = time.perf_counter()
-    V, F = load_mesh(args.mesh, largest_component=args.largest_component, weld=args.weld)
-    problem = prepare(V, F, order=args.order, generators=args.generators)
+    problem = read_problem(
+        args.mesh,
+        order=args.order,
+        generators=args.generators,
+        largest_component=args.largest_component,
+        weld=args.weld,
+    )
     info = problem.info
     if args.holonomy is not None:
         spectra, chis = _holonomy_spectra(args, problem)

@@ -57,13 +57,19 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from descriptors.mesh_io import display_path
-    from descriptors.spectra import MAX_ALL_BETA, load_mesh, prepare, select_bundles, solve_bundles
+    from descriptors.spectra import MAX_ALL_BETA, read_problem, select_bundles, solve_bundles
 
     if args.k < 1:
         raise ValueError(f"--k must be positive, got {args.k}")
     t0 = time.perf_counter()
-    V, F = load_mesh(args.mesh, largest_component=args.largest_component, weld=args.weld)
-    problem = prepare(V, F, order=args.order, generators=args.generators, bc=args.bc)
+    problem = read_problem(
+        args.mesh,
+        order=args.order,
+        generators=args.generators,
+        bc=args.bc,
+        largest_component=args.largest_component,
+        weld=args.weld,
+    )
     info = problem.info
     if args.holonomy is not None:
         return _run_holonomy(args, problem, t0)
