@@ -235,13 +235,19 @@ class Discretization:
             return np.hstack([sv, se])
         return np.hstack([sv, np.repeat(se, 2, axis=1), np.ones((m, 1))])
 
-    def matrices(self, S: np.ndarray | None = None) -> tuple[sp.csc_matrix, sp.csc_matrix]:
-        """Stiffness A and mass B of the bundle with transition set ``S``."""
+    def matrices(
+        self, S: np.ndarray | None = None, signs: np.ndarray | None = None
+    ) -> tuple[sp.csc_matrix, sp.csc_matrix]:
+        """Stiffness A and mass B of the bundle with transition set ``S``.
+
+        ``signs``, if given, are ``node_signs(S)`` computed already (e.g. as the product of
+        the generators' signs, see :func:`descriptors.spectra.generator_signs`).
+        """
         shape = (self.n_dofs, self.n_dofs)
-        if S is None or not np.any(S):
+        if signs is None and (S is None or not np.any(S)):
             sA, sB = self.stiffness, self.mass
         else:
-            sig = self.node_signs(S)
+            sig = self.node_signs(S) if signs is None else signs
             s = sig[self.rep_face, self.rep_p] * sig[self.rep_face, self.rep_q]
             sA, sB = self.stiffness * s, self.mass * s
         A = sp.csc_matrix((sA, self.indices, self.indptr), shape=shape)

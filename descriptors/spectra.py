@@ -291,21 +291,52 @@ def default_shift(problem: BundleProblem) -> float:
     return -1e-2 * 4 * np.pi / problem.info.area
 
 
+def generator_signs(problem: BundleProblem) -> list[np.ndarray]:
+    """Gauge signs of every local node for each generator alone (one array per generator).
+
+    The gauge of :func:`descriptors.bundle.vertex_signs` gives the corner of smallest index
+    of every vertex the sign +1, so the gauge of a sum of transition sets is the product of
+    their gauges, bit for bit: a bundle's signs are a product of these instead of a new
+    connected-components pass over the corners (0.1 s per bundle at 89k vertices).
+    """
+    beta = problem.beta
+    return [
+        problem.discretization.node_signs(
+            transition_set(problem.generators, "0" * i + "1" + "0" * (beta - i - 1))
+        )
+        for i in range(beta)
+    ]
+
+
+def _bundle_signs(basis: list[np.ndarray], chi: str) -> np.ndarray | None:
+    active = [basis[i] for i, c in enumerate(chi) if c == "1"]
+    if not active:
+        return None
+    out = active[0].copy()
+    for s in active[1:]:
+        out *= s
+    return out
+
+
 def solve_bundle(
     problem: BundleProblem,
     chi: str,
     k: int,
     shift: float | None = None,
     factorization: str = "auto",
+    signs: list[np.ndarray] | None = None,
     **eigen_options,
 ) -> BundleSpectrum:
     """Eigenpairs of one bundle of a prepared mesh.
 
-    ``eigen_options`` go to :func:`descriptors.eigen.eigensolve` (``method``, ``block``,
-    ``ncv``, ``tol``, ``maxiter``, ``X0`` warm start in the bundle's gauge, ...).
+    ``signs`` are the generators' gauge signs (:func:`generator_signs`), worth computing
+    once when several bundles are solved. ``eigen_options`` go to
+    :func:`descriptors.eigen.eigensolve` (``method``, ``block``, ``ncv``, ``tol``,
+    ``maxiter``, ``X0`` warm start in the bundle's gauge, ...).
     """
     S = transition_set(problem.generators, chi)
-    A, B = problem.discretization.matrices(S)
+    node = None if signs is None else _bundle_signs(signs, chi)
+    A, B = problem.discretization.matrices(S, signs=node)
     n = problem.discretization.n_dofs
     keep = None
     if problem.dirichlet_dofs.size:
@@ -394,7 +425,13 @@ def _solve_one(state: dict, chi: str) -> BundleSpectrum:
         except KeyError:
             pass
     b = solve_bundle(
-        state["problem"], chi, state["k"], state["shift"], state["factorization"], **opts
+        state["problem"],
+        chi,
+        state["k"],
+        state["shift"],
+        state["factorization"],
+        signs=state.get("signs"),
+        **opts,
     )
     if not state["keep_eigenvectors"]:
         b = replace(b, eigenvectors=None, solver=replace(b.solver, eigenvectors=None))
@@ -591,6 +628,8 @@ def solve_bundles(
         "warm_start": warm_start,
         "keep_eigenvectors": keep_eigenvectors,
         "eigen_options": eigen_options,
+        # computed before the workers fork, so they share them
+        "signs": generator_signs(problem) if sum("1" in c for c in chis) > 1 else None,
     }
     ctx = None
     if n_workers > 1:

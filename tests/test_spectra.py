@@ -13,7 +13,7 @@ from descriptors.bundle import holonomy, vertex_signs
 from descriptors.eigen import eigensolve
 from descriptors.spectra import bundle_spectra, load_mesh, prepare, solve_bundles
 from descriptors.sturm_liouville import torus_of_revolution_eigenvalues
-from descriptors.topology import format_chi, homology_class
+from descriptors.topology import format_chi, homology_class, transition_set
 from experiments.shapes import (
     flat_cylinder,
     flat_cylinder_eigenvalues,
@@ -203,3 +203,17 @@ def test_real_meshes_all_bundles_small_residuals(name, beta):
     for b in s.bundles:
         assert b.residuals.max() < 1e-8
         assert (b.eigenvalues[0] < 1e-9) == b.trivial
+
+
+@pytest.mark.parametrize("order", [1, 2, 3])
+def test_gauge_of_a_bundle_is_the_product_of_the_generators_gauges(order):
+    from descriptors.spectra import _bundle_signs, generator_signs
+    from descriptors.topology import all_chis
+    from experiments.shapes import genus_surface
+
+    V, F = genus_surface(2, 6, seed=0)
+    p = prepare(V, F, order)
+    basis = generator_signs(p)
+    for chi in all_chis(p.beta)[1:]:
+        ref = p.discretization.node_signs(transition_set(p.generators, chi))
+        assert np.array_equal(_bundle_signs(basis, chi), ref)

@@ -83,9 +83,11 @@ def test_shift_at_an_eigenvalue_recovers(problem):
     pivot is tiny, not zero) and shift-invert still returns the right eigenvalues."""
     ref = solve_bundle(problem, "", 6)
     lam1 = float(ref.eigenvalues[1])
-    # exactly at λ0 = 0: A is singular by construction
+    # exactly at λ0 = 0: A is singular by construction; CHOLMOD refuses it or (in the
+    # bandwidth-reducing order) meets a rounding-sized positive pivot, and either way the
+    # constants are locked, so the eigenvalues are right
     b = solve_bundle(problem, "", 6, shift=0.0)
-    assert b.solver.factorization == "superlu"
+    assert b.solver.factorization in ("superlu", "cholmod")
     np.testing.assert_allclose(b.eigenvalues, ref.eigenvalues, rtol=1e-9, atol=1e-9)
     # exactly at a computed λ1 the factor may have a zero pivot in floating point: then the
     # error must be the clear one, otherwise the eigenvalues must be right
@@ -96,16 +98,17 @@ def test_shift_at_an_eigenvalue_recovers(problem):
     else:
         np.testing.assert_allclose(b.eigenvalues, ref.eigenvalues, rtol=1e-9, atol=1e-9)
     with pytest.raises(EigenSolverError, match="CHOLMOD failed: Matrix is not positive definite"):
-        solve_bundle(problem, "", 6, shift=0.0, factorization="cholmod")
+        solve_bundle(problem, "", 6, shift=1.5 * lam1, factorization="cholmod")
 
 
 def test_shift_exactly_singular_is_a_clear_error(problem, monkeypatch):
     def singular(*a, **kw):
         raise RuntimeError("Factor is exactly singular")
 
+    lam1 = float(solve_bundle(problem, "", 6).eigenvalues[1])
     monkeypatch.setattr(spla, "splu", singular)
-    with pytest.raises(EigenSolverError, match="singular"):
-        solve_bundle(problem, "", 6, shift=0.0)
+    with pytest.raises(EigenSolverError, match="singular"):  # CHOLMOD refuses, SuperLU fails
+        solve_bundle(problem, "", 6, shift=1.5 * lam1)
 
 
 def test_memory_estimate_and_refusal(problem):
