@@ -50,6 +50,11 @@ _DGKS = 0.7
 # columns and the last two blocks are always in the pass. A dominant θ (the trivial bundle's
 # λ0 = 0 when it is not locked from the start) keeps every pass full until it is locked.
 _SKIP_RATIO = 200.0
+# After a partial pass, the next full pass sees what it left out grown by one step: 1e-12 to
+# 4e-12 of the new vector on both benchmark meshes (1e-14 without partial passes). Past this
+# bound the growth is too fast (two partial passes in a row diverged), and the passes stay
+# full for the rest of the run.
+_SKIP_GROWN = 1e-9
 
 
 class KrylovError(RuntimeError):
@@ -212,6 +217,7 @@ def block_krylov_schur(
     Q[:, nl : nl + b] = Wn
     loc0 = nl  # first column with structurally nonzero coefficients
     ratio = np.inf  # largest active |θ| over the k-th: how fast rounding along Q grows
+    partial_ok, was_partial = True, False
     ndone, nq, steps = nl, nl + b, 0
     while True:
         bs = nq - ndone
@@ -227,7 +233,7 @@ def block_krylov_schur(
         G[ndone:nq, ndone:nq] = alpha
         # Rounding left along the basis: one CGS pass, a second one if DGKS asks. Every other
         # step the first pass leaves out the older active columns (see _SKIP_RATIO).
-        partial = steps % 2 == 0 and loc0 > nl and ratio <= _SKIP_RATIO
+        partial = steps % 2 == 0 and loc0 > nl and ratio <= _SKIP_RATIO and partial_ok
         for it in range(3):
             BW = B @ W
             before = np.einsum("ij,ij->j", W, BW)
@@ -239,11 +245,16 @@ def block_krylov_schur(
                 _subtract(W, Q[:, loc0:nq], h[loc0:nq])
             else:
                 h = _inner(Q[:, :nq], BW)
+                if it == 0 and was_partial and loc0 > nl:
+                    # what the last partial pass left out, grown by one step
+                    grown = np.abs(h[nl:loc0]).max() / np.sqrt(max(before.min(), 1e-300))
+                    partial_ok = grown <= _SKIP_GROWN
                 _subtract(W, Q[:, :nq], h)
             G[:nq, ndone:nq] += h
             after = before - np.einsum("ij,ij->j", h, h)
             if np.all(after > _DGKS**2 * before):
                 break
+        was_partial = partial
         BW = B @ W
         Wn, BQp, R = _chol_qr(W, BW, B, Q[:, :nq], rng)
         del W, BW

@@ -199,3 +199,20 @@ def test_keep_eigenvectors_false_same_eigenvalues(torus):
     for a, b in zip(full.bundles, lean.bundles, strict=True):
         assert b.eigenvectors is None and b.solver.eigenvectors is None
         assert np.array_equal(a.eigenvalues, b.eigenvalues)
+
+
+def test_partial_reorthogonalization_changes_nothing(torus, reference, monkeypatch):
+    _, mats = torus
+    sig, ref = reference
+    A, B = mats["10"]
+    part = eigensolve(A, B, K, sig)
+    monkeypatch.setattr(lanczos, "_SKIP_RATIO", 0.0)  # every pass over the whole basis
+    full = eigensolve(A, B, K, sig)
+    monkeypatch.setattr(lanczos, "_SKIP_RATIO", 200.0)
+    monkeypatch.setattr(lanczos, "_SKIP_GROWN", 0.0)  # the guard turns partial passes off
+    guarded = eigensolve(A, B, K, sig)
+    for r in (part, full, guarded):
+        assert rel(full.eigenvalues, r.eigenvalues) < 1e-12
+        assert rel(ref["10"][1].eigenvalues, r.eigenvalues) < 1e-10
+        G = r.eigenvectors.T @ (B @ r.eigenvectors)
+        assert np.abs(G - np.eye(K)).max() < 1e-12
