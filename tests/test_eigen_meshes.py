@@ -7,21 +7,14 @@ measured on the scale of the largest), residuals at most 1e-9.
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from descriptors.spectra import read_problem, solve_bundles
 from descriptors.topology import all_chis
 from tests.conftest import shared_mesh
+from tests.test_eigen import rel
 
 K = 30
-
-
-def rel(a, b):
-    a, b = np.asarray(a), np.asarray(b)
-    top = np.abs(a).max()
-    scale = np.where(np.abs(a) > 1e-8 * top, np.abs(a), top)
-    return float(np.max(np.abs(a - b) / scale))
 
 
 CASES = [

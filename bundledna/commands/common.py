@@ -84,3 +84,17 @@ def add_jobs_option(p) -> None:
         help="processes solving bundles at the same time (default: all cores when more than "
         "one bundle is solved; 1 = serial, in this process)",
     )
+
+
+def read_problem_from_args(args, bc: bool = True):
+    """The prepared mesh of a command: its MESH argument and the shared mesh options."""
+    from descriptors.spectra import read_problem
+
+    return read_problem(
+        args.mesh,
+        order=args.order,
+        generators=args.generators,
+        bc=args.bc if bc else "neumann",
+        largest_component=args.largest_component,
+        weld=args.weld,
+    )

@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from ..output import write_json, write_text_atomic
-from .common import add_jobs_option, add_mesh_options
+from .common import add_jobs_option, add_mesh_options, read_problem_from_args
 
 
 def register(sub) -> None:
@@ -73,21 +73,13 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from descriptors.nodal import geometry_aware_generators
-    from descriptors.spectra import read_problem
 
     if args.k < 1:
         raise ValueError(f"--k must be positive, got {args.k}")
     if args.max_bundles < 0:
         raise ValueError(f"--max-bundles must be >= 0, got {args.max_bundles}")
     t0 = time.perf_counter()
-    problem = read_problem(
-        args.mesh,
-        order=args.order,
-        generators=args.generators,
-        bc=args.bc,
-        largest_component=args.largest_component,
-        weld=args.weld,
-    )
+    problem = read_problem_from_args(args)
     info = problem.info
     if info.beta == 0:
         raise ValueError(f"{args.mesh} has beta = 0: no nontrivial bundle, no cycles")

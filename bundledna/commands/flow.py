@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..output import write_json, write_text_atomic
-from .common import add_mesh_options
+from .common import add_mesh_options, read_problem_from_args
 
 
 def register(sub) -> None:
@@ -112,21 +112,13 @@ def plot_flow(
 def run(args) -> int:
     from descriptors.holonomy import check_phases, holonomy_spectrum, real_chi
     from descriptors.mesh_io import display_path
-    from descriptors.spectra import read_problem
 
     if args.k < 1:
         raise ValueError(f"--k must be positive, got {args.k}")
     if args.steps < 1:
         raise ValueError(f"--steps must be positive, got {args.steps}")
     t0 = time.perf_counter()
-    problem = read_problem(
-        args.mesh,
-        order=args.order,
-        generators=args.generators,
-        bc=args.bc,
-        largest_component=args.largest_component,
-        weld=args.weld,
-    )
+    problem = read_problem_from_args(args)
     info = problem.info
     if not 0 <= args.generator < info.beta:
         raise ValueError(

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..output import write_json, write_text_atomic
-from .common import add_jobs_option, add_mesh_options
+from .common import add_jobs_option, add_mesh_options, read_problem_from_args
 
 FORMATS = (".csv", ".npz")
 
@@ -200,18 +200,12 @@ def write_ply(
 
 def run(args) -> int:
     from descriptors.heat import heat_kernel_signature
-    from descriptors.spectra import MAX_ALL_BETA, read_problem, select_bundles, solve_bundles
+    from descriptors.spectra import MAX_ALL_BETA, select_bundles, solve_bundles
 
     ext = _check_args(args)
     times = _parse_times(args.times) if args.times is not None else None
     t0 = time.perf_counter()
-    problem = read_problem(
-        args.mesh,
-        order=args.order,
-        generators=args.generators,
-        largest_component=args.largest_component,
-        weld=args.weld,
-    )
+    problem = read_problem_from_args(args, bc=False)
     info = problem.info
     if args.holonomy is not None:
         spectra, chis = _holonomy_spectra(args, problem)

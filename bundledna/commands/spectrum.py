@@ -6,7 +6,7 @@ import sys
 import time
 
 from ..output import write_json
-from .common import add_jobs_option, add_mesh_options
+from .common import add_jobs_option, add_mesh_options, read_problem_from_args
 
 
 def register(sub) -> None:
@@ -57,19 +57,12 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from descriptors.mesh_io import display_path
-    from descriptors.spectra import MAX_ALL_BETA, read_problem, select_bundles, solve_bundles
+    from descriptors.spectra import MAX_ALL_BETA, select_bundles, solve_bundles
 
     if args.k < 1:
         raise ValueError(f"--k must be positive, got {args.k}")
     t0 = time.perf_counter()
-    problem = read_problem(
-        args.mesh,
-        order=args.order,
-        generators=args.generators,
-        bc=args.bc,
-        largest_component=args.largest_component,
-        weld=args.weld,
-    )
+    problem = read_problem_from_args(args)
     info = problem.info
     if args.holonomy is not None:
         return _run_holonomy(args, problem, t0)
