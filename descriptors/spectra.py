@@ -443,6 +443,24 @@ def _solve_one(state: dict, chi: str) -> BundleSpectrum:
 _WORKER_STATE: dict | None = None
 
 
+def _die_with_parent(parent: int | None) -> None:
+    """Have the kernel kill this worker when its parent dies (Linux ``PR_SET_PDEATHSIG``).
+
+    A parent killed outright (SIGKILL, the out-of-memory killer) cannot stop its workers; they
+    would wait for work forever and keep its output pipes open.
+    """
+    import ctypes
+    import signal
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return
+    if parent is not None and os.getppid() != parent:  # it died before the call above
+        os._exit(1)
+
+
 def _init_worker(state: dict) -> None:
     import signal
 
@@ -453,6 +471,7 @@ def _init_worker(state: dict) -> None:
     # not keep a worker alive when the parent stops it
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _die_with_parent(state.get("parent"))
     from threadpoolctl import threadpool_limits
 
     # one BLAS thread per process: several workers on few cores would oversubscribe them
@@ -630,6 +649,7 @@ def solve_bundles(
         "eigen_options": eigen_options,
         # computed before the workers fork, so they share them
         "signs": generator_signs(problem) if sum("1" in c for c in chis) > 1 else None,
+        "parent": os.getpid(),
     }
     ctx = None
     if n_workers > 1:

@@ -210,3 +210,47 @@ def test_ctrl_c_stops_the_workers_quietly(tmp_path):
     time.sleep(0.5)
     with pytest.raises(ProcessLookupError):  # no worker of the group is left
         os.killpg(proc.pid, 0)
+
+
+@pytest.mark.timeout(120)
+def test_workers_die_with_a_parent_killed_outright(tmp_path):
+    # a parent killed by SIGKILL (or the out-of-memory killer) cannot stop its workers: the
+    # kernel must, or they wait for work forever and hold the parent's output pipes open
+    import subprocess
+    import sys
+    import time
+
+    pids = tmp_path / "pids"
+    script = f"""
+import threading, time, multiprocessing as mp
+from descriptors.spectra import prepare, solve_bundles
+from experiments.shapes import genus_surface
+p = prepare(*genus_surface(2, 14, seed=0))
+def report():
+    time.sleep(1.5)
+    open({str(pids)!r}, "w").write(" ".join(str(c.pid) for c in mp.active_children()))
+threading.Thread(target=report, daemon=True).start()
+for _ in range(20):
+    solve_bundles(p, 40, "all", workers=2, keep_eigenvectors=False)
+"""
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
+    proc = subprocess.Popen([sys.executable, "-c", script], env=env, stdout=subprocess.PIPE)
+    t_end = time.monotonic() + 60
+    while not (pids.is_file() and pids.read_text().strip()) and time.monotonic() < t_end:
+        time.sleep(0.1)
+    workers = [int(x) for x in pids.read_text().split()]
+    assert len(workers) == 2
+    proc.kill()
+    proc.communicate(timeout=30)  # EOF: no worker keeps the pipe open
+
+    def alive(pid: int) -> bool:
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                return f.read().split(") ")[1][0] not in "ZX"
+        except OSError:
+            return False
+
+    t_end = time.monotonic() + 10
+    while any(alive(w) for w in workers) and time.monotonic() < t_end:
+        time.sleep(0.1)
+    assert not any(alive(w) for w in workers)
