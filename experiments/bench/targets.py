@@ -10,7 +10,8 @@ LaPy and bundledna alternate. Cases:
 - all 16 bundles of the 89k-vertex genus-2 mesh (``eight.off`` subdivided twice) on all
   cores (``workers=None``, what ``--jobs`` defaults to), against one LaPy trivial run, with
   the peak memory of every worker;
-- P2 and P3 (trivial, k = 50) on a 10k-vertex genus-2 mesh, default solver vs ARPACK path.
+- one flat U(1) spectrum against one real bundle on a 20k torus (solve time only);
+- P2 and P3 (trivial, k = 50) on a 22k-vertex genus-2 mesh, default solver vs ARPACK path.
 
 Phases: read (parsing the file), prepare (validation, topology, generators, FE space),
 factorization, solves, dense (everything else the eigensolver does: orthogonalization,
@@ -64,6 +65,9 @@ def target_meshes(out: Path) -> dict:
     V1, F1 = igl.upsample(V, F, 1)
     meshes["genus2 22k"] = _write_off(out / "eight_x1.off", V1, F1)
     meshes["genus2 6k"] = _write_off(out / "eight.off", V, F)
+    from experiments.shapes import torus_of_revolution
+
+    meshes["torus 20k"] = _write_off(out / "torus_20k.off", *torus_of_revolution(1.0, 0.4, 224, 90))
     return {k: str(v) for k, v in meshes.items()}
 
 
@@ -156,7 +160,25 @@ def run_targets(out: Path, reps: int) -> dict:
             case["worker_peak_vs_lapy"] = case["worker_peak_mib"] / case["lapy"]["rss_mib"]
     doc["cases"]["genus2 89k all bundles"] = case
 
-    # 3. higher orders: default solver against the ARPACK path
+    # 3. a flat U(1) bundle against a real one on the same mesh (the 2n real embedding)
+    tor = meshes["torus 20k"]
+    base = {"tool": "bundledna", "mesh": tor, "k": K, "read": True}
+    rows = _alternate(
+        {"real χ=10": {**base, "bundles": "10"}, "U(1) a=(0.3, 0)": {**base, "holonomy": "0.3,0"}},
+        reps,
+    )
+    case = {name: _phases(r) for name, r in rows.items()}
+    if case["real χ=10"]["wall"] and case["U(1) a=(0.3, 0)"]["wall"]:
+        in_process = {
+            name: np.median([x["t_solve"] for x in r if "error" not in x])
+            for name, r in rows.items()
+        }
+        case["spectrum_ratio_u1_vs_real"] = float(
+            in_process["U(1) a=(0.3, 0)"] / in_process["real χ=10"]
+        )
+    doc["cases"]["torus 20k U(1) vs real"] = case
+
+    # 4. higher orders: default solver against the ARPACK path
     for order, mesh in ((2, "genus2 22k"), (3, "genus2 22k")):
         base = {"tool": "bundledna", "mesh": meshes[mesh], "k": K, "read": True}
         rows = _alternate(

@@ -87,14 +87,24 @@ def run_bundledna(task) -> dict:
     # serial unless asked: a task's timings should not depend on the machine's core count
     opts.setdefault("workers", 1)
     peaks = _ChildPeaks() if opts["workers"] != 1 else None
-    s = solve_bundles(problem, task["k"], task.get("bundles", "trivial"), **opts)
+    if task.get("holonomy") is not None:
+        from descriptors.holonomy import holonomy_spectrum
+
+        opts.pop("workers")
+        opts.pop("keep_eigenvectors", None)
+        h = holonomy_spectrum(problem, task["holonomy"], task["k"], keep_eigenvectors=False, **opts)
+        results = [h]
+        chis = [h.chi or "u1"]
+    else:
+        s = solve_bundles(problem, task["k"], task.get("bundles", "trivial"), **opts)
+        results, chis = list(s.bundles), [b.chi for b in s.bundles]
     t2 = time.perf_counter()
     worker_hwm, worker_cpu = peaks.stop() if peaks is not None else (None, None)
     out = {
-        "eigenvalues": [b.eigenvalues.tolist() for b in s.bundles],
-        "chis": [b.chi for b in s.bundles],
-        "max_residual": max(float(b.residuals.max()) for b in s.bundles),
-        "solves": sum(b.solver.solves for b in s.bundles),
+        "eigenvalues": [b.eigenvalues.tolist() for b in results],
+        "chis": chis,
+        "max_residual": max(float(b.residuals.max()) for b in results),
+        "solves": sum(b.solver.solves for b in results),
         "n_dofs": problem.discretization.n_dofs,
         "beta": problem.beta,
         "generators": gen,
@@ -102,10 +112,10 @@ def run_bundledna(task) -> dict:
         "t_setup": t1 - t0,
         "t_solve": t2 - t1,
         # summed over bundles (over all workers when parallel)
-        "t_factorization": sum(b.solver.seconds.get("factorization", 0.0) for b in s.bundles),
-        "t_solves": sum(b.solver.seconds.get("solves", 0.0) for b in s.bundles),
-        "t_dense": sum(b.solver.seconds.get("dense", 0.0) for b in s.bundles),
-        "methods": sorted({b.solver.method for b in s.bundles}),
+        "t_factorization": sum(b.solver.seconds.get("factorization", 0.0) for b in results),
+        "t_solves": sum(b.solver.seconds.get("solves", 0.0) for b in results),
+        "t_dense": sum(b.solver.seconds.get("dense", 0.0) for b in results),
+        "methods": sorted({b.solver.method for b in results}),
     }
     if worker_hwm is not None:
         out["worker_hwm_mib"], out["worker_cpu_s"] = worker_hwm, worker_cpu
