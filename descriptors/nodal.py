@@ -624,7 +624,8 @@ def geometry_aware_generators(
     -------
     GeneratorSelection
     """
-    from .spectra import check_workers, solve_bundles
+    from .spectra import solve_bundles
+    from .workers import check_workers
 
     beta = problem.beta
     if beta == 0:

@@ -12,7 +12,8 @@ import pytest
 
 import descriptors.spectra as spectra_mod
 from bundledna.cli import main
-from descriptors.spectra import BundleWorkerError, check_workers, prepare, solve_bundles
+from descriptors.spectra import prepare, solve_bundles
+from descriptors.workers import BundleWorkerError, check_workers
 from experiments.shapes import genus_surface
 
 K = 6

@@ -1,0 +1,193 @@
+"""Bundles solved in forked worker processes that share the prepared problem.
+
+The workers inherit the parent's memory at fork (copy-on-write): the mesh, the matrices and
+the generators' gauges are never pickled; each worker returns its bundles' results. Each
+worker keeps one BLAS thread, ignores Ctrl-C (the parent handles it and stops the workers),
+and dies with its parent.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+
+class BundleWorkerError(RuntimeError):
+    """A worker process solving bundles died (killed, e.g. out of memory, or crashed)."""
+
+
+def available_cores() -> int:
+    """Cores this process may run on (its CPU affinity), at least 1."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # no affinity outside Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def check_workers(workers: int | None, n_bundles: int) -> int:
+    """Worker processes for ``n_bundles`` bundles.
+
+    Parameters
+    ----------
+    workers : int or None
+        Requested processes; ``None``: all available cores when more than one bundle is
+        solved, 1 otherwise.
+    n_bundles : int
+
+    Returns
+    -------
+    int
+        ``min(workers, n_bundles)``, at least 1.
+
+    Raises
+    ------
+    ValueError
+        If ``workers`` is not a positive integer or None.
+    """
+    if workers is None:
+        workers = available_cores() if n_bundles > 1 else 1
+    elif isinstance(workers, bool) or not isinstance(workers, (int, np.integer)):
+        raise ValueError(f"workers must be a positive integer or None, got {workers!r}")
+    elif workers < 1:
+        raise ValueError(f"workers must be a positive integer or None, got {workers}")
+    return int(max(1, min(workers, n_bundles)))
+
+
+# What a bundle worker process solves with, set by _init_worker. Workers are forked, so this
+# is the parent's own memory, shared copy-on-write: the mesh and matrices are never pickled.
+_WORKER_STATE: dict | None = None
+
+
+def _die_with_parent(parent: int | None) -> None:
+    """Have the kernel kill this worker when its parent dies (Linux ``PR_SET_PDEATHSIG``).
+
+    A parent killed outright (SIGKILL, the out-of-memory killer) cannot stop its workers; they
+    would wait for work forever and keep its output pipes open.
+    """
+    import ctypes
+    import signal
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return
+    if parent is not None and os.getppid() != parent:  # it died before the call above
+        os._exit(1)
+
+
+def _init_worker(state: dict) -> None:
+    import signal
+
+    global _WORKER_STATE
+    _WORKER_STATE = state
+    # Ctrl-C reaches the whole process group: the parent handles it and terminates the
+    # workers; and a SIGTERM handler inherited from the parent (``index`` installs one) must
+    # not keep a worker alive when the parent stops it
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _die_with_parent(state.get("parent"))
+    from threadpoolctl import threadpool_limits
+
+    # one BLAS thread per process: several workers on few cores would oversubscribe them
+    # (ARPACK ran 3-10x slower with 2 BLAS threads on 2 busy cores)
+    threadpool_limits(1)
+
+
+def _worker_solve(chi: str):
+    if _WORKER_STATE is None:  # pragma: no cover - only reachable when misused outside the pool
+        raise RuntimeError("bundle worker used without its initializer")
+    return _WORKER_STATE["solve_one"](_WORKER_STATE, chi)
+
+
+def fork_context() -> tuple[object | None, str | None]:
+    """The fork multiprocessing context and None, or None and why fork cannot be used."""
+    import multiprocessing as mp
+
+    if "fork" not in mp.get_all_start_methods():
+        return None, "the fork start method is not available on this platform"
+    if mp.current_process().daemon:
+        return None, "this is a daemonic process, which may not have children"
+    return mp.get_context("fork"), None
+
+
+def _describe_deaths(processes) -> str:
+    """How the pool's processes ended, e.g. ``" (SIGKILL)"``; empty when none failed."""
+    import signal
+
+    codes = set()
+    for proc in processes:
+        proc.join(timeout=1.0)
+        code = proc.exitcode
+        if code is None or code == 0:
+            continue
+        if code < 0:
+            try:
+                codes.add(signal.Signals(-code).name)
+            except ValueError:
+                codes.add(f"signal {-code}")
+        else:
+            codes.add(f"exit code {code}")
+    if len(codes) > 1:
+        # the pool terminates the survivors of a broken pool: their SIGTERM is not the cause
+        codes.discard("SIGTERM")
+    return f" ({', '.join(sorted(codes))})" if codes else ""
+
+
+def solve_parallel(chis: list[str], workers: int, ctx, state: dict, progress) -> list:
+    """Bundles in a pool of forked processes; results in the order of ``chis``.
+
+    ``state["solve_one"](state, chi)`` solves one bundle in a worker. The state is passed
+    through the pool's initializer, so with fork nothing in it is pickled.
+    """
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    out: list = [None] * len(chis)
+    pool = ProcessPoolExecutor(
+        max_workers=workers, mp_context=ctx, initializer=_init_worker, initargs=(state,)
+    )
+    processes: list = []
+    pending: dict = {}
+    ok = False
+    try:
+        pending = {pool.submit(_worker_solve, chis[0]): 0}
+        # with fork the pool starts all its processes at the first submit; keep them to
+        # report how one died and to stop the others on an error
+        processes = list((getattr(pool, "_processes", None) or {}).values())
+        for i in range(1, len(chis)):
+            pending[pool.submit(_worker_solve, chis[i])] = i  # raises once the pool broke
+        done = 0
+        while pending:
+            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                i = pending.pop(fut)
+                out[i] = fut.result()  # a worker's exception is raised here
+                if progress is not None:
+                    progress(done, len(chis), chis[i])
+                done += 1
+        ok = True
+    except BrokenProcessPool:
+        lost = [i for i, b in enumerate(out) if b is None]
+        names = ", ".join(chis[j] or "(trivial)" for j in lost[:8])
+        more = f" and {len(lost) - 8} more" if len(lost) > 8 else ""
+        raise BundleWorkerError(
+            f"a bundle worker process died{_describe_deaths(processes)}, killed "
+            f"(e.g. out of memory) or crashed, with {len(lost)} bundle(s) unsolved "
+            f"({names}{more}); {workers} processes were solving at once: fewer "
+            "workers (1: serial, in this process) need less memory"
+        ) from None
+    finally:
+        if ok:
+            pool.shutdown(wait=True)
+        else:
+            # an error or an interrupt: do not wait for bundles nobody will read. The pool's
+            # manager thread sees the workers end and reaps them; shutdown waits for it.
+            for fut in pending:
+                fut.cancel()
+            for proc in processes:
+                if proc.exitcode is None:
+                    proc.terminate()
+            pool.shutdown(wait=True, cancel_futures=True)
+    return out  # type: ignore[return-value]
