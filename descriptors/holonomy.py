@@ -463,10 +463,7 @@ def holonomy_spectrum(
     d = problem.discretization
     A, B = hermitian_matrices(structure, d, a)
     n = d.n_dofs
-    keep = None
-    if problem.dirichlet_dofs.size:
-        keep = np.setdiff1d(np.arange(n), problem.dirichlet_dofs)
-        A, B = A[keep][:, keep], B[keep][:, keep]
+    A, B, keep = problem.restrict(A, B)
     nr = A.shape[0]
     if k > nr:
         from .eigen import EigenSolverError

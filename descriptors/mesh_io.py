@@ -67,20 +67,20 @@ def display_path(path: str | bytes | os.PathLike) -> str:
         return raw.decode("utf-8", "backslashreplace")
 
 
-def _floats(tokens, what: str, name: str) -> np.ndarray:
+def _parse(tokens, dtype, conv, kind: str, what: str, name: str) -> np.ndarray:
     try:
-        return np.array(tokens, dtype=np.bytes_).astype(np.float64)
+        return np.array(tokens, dtype=np.bytes_).astype(dtype)
     except (ValueError, OverflowError, TypeError):
-        bad = _first_bad(tokens, float)
-        raise MeshError(f"{name}: {what}: not a number: {bad}") from None
+        bad = _first_bad(tokens, conv)
+        raise MeshError(f"{name}: {what}: {kind}: {bad}") from None
+
+
+def _floats(tokens, what: str, name: str) -> np.ndarray:
+    return _parse(tokens, np.float64, float, "not a number", what, name)
 
 
 def _ints(tokens, what: str, name: str) -> np.ndarray:
-    try:
-        return np.array(tokens, dtype=np.bytes_).astype(np.int64)
-    except (ValueError, OverflowError, TypeError):
-        bad = _first_bad(tokens, int)
-        raise MeshError(f"{name}: {what}: not an integer index: {bad}") from None
+    return _parse(tokens, np.int64, int, "not an integer index", what, name)
 
 
 def _first_bad(tokens, conv) -> str:

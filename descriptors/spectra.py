@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
+import scipy.sparse as sp
 
 from .eigen import DENSE_LIMIT, EigenResult, eigensolve
 from .fem import Discretization, discretize
@@ -69,6 +70,13 @@ class BundleProblem:
     @property
     def beta(self) -> int:
         return self.generators.beta
+
+    def restrict(self, A: sp.spmatrix, B: sp.spmatrix):
+        """``A``, ``B`` without the Dirichlet nodes, and the kept nodes (None: all kept)."""
+        if not self.dirichlet_dofs.size:
+            return A, B, None
+        keep = np.setdiff1d(np.arange(self.discretization.n_dofs), self.dirichlet_dofs)
+        return A[keep][:, keep], B[keep][:, keep], keep
 
     @property
     def boundary_condition_label(self) -> str:
@@ -177,11 +185,16 @@ def load_mesh(
     or a fraction of the bounding-box diagonal) merges coincident vertices first, see
     :func:`descriptors.weld.weld_vertices`.
     """
+    V, F = _read_welded(path, weld)
+    V, F, _ = validate_mesh(V, F, largest_component=largest_component)
+    return V, F
+
+
+def _read_welded(path: str | os.PathLike, weld: float | bool | None):
     V, F = read_mesh(path)
     if weld_tolerance(weld) is not None:
         w = weld_vertices(V, F, weld_tolerance(weld), name=display_path(path))
         V, F = w.V, w.F
-    V, F, _ = validate_mesh(V, F, largest_component=largest_component)
     return V, F
 
 
@@ -198,10 +211,7 @@ def read_problem(
     Validation at 100k vertices costs about 0.1 s; ``load_mesh`` followed by ``prepare``
     pays it twice.
     """
-    V, F = read_mesh(path)
-    if weld_tolerance(weld) is not None:
-        w = weld_vertices(V, F, weld_tolerance(weld), name=display_path(path))
-        V, F = w.V, w.F
+    V, F = _read_welded(path, weld)
     return prepare(V, F, order, generators=generators, bc=bc, largest_component=largest_component)
 
 
@@ -340,10 +350,7 @@ def solve_bundle(
     node = None if signs is None else _bundle_signs(signs, chi)
     A, B = problem.discretization.matrices(S, signs=node)
     n = problem.discretization.n_dofs
-    keep = None
-    if problem.dirichlet_dofs.size:
-        keep = np.setdiff1d(np.arange(n), problem.dirichlet_dofs)
-        A, B = A[keep][:, keep], B[keep][:, keep]
+    A, B, keep = problem.restrict(A, B)
     sigma = default_shift(problem) if shift is None else shift
     X0 = eigen_options.pop("X0", None)
     if X0 is not None and keep is not None:

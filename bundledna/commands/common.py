@@ -30,6 +30,23 @@ def add_weld_option(p, what: str = "the mesh") -> None:
     )
 
 
+def add_order_option(p) -> None:
+    """``--order``: the Lagrange element order."""
+    p.add_argument(
+        "--order", type=int, choices=(1, 2, 3), default=1, help="Lagrange element order (default 1)"
+    )
+
+
+def add_bc_option(p) -> None:
+    """``--bc``: one boundary condition, or one per boundary loop."""
+    p.add_argument(
+        "--bc",
+        default="neumann",
+        help="boundary condition: neumann (default), dirichlet, or one per boundary loop, "
+        "comma-separated, loops ordered by smallest vertex index",
+    )
+
+
 def add_mesh_options(p) -> None:
     """``--generators``, ``--largest-component`` and ``--weld``: how a mesh is prepared."""
     p.add_argument(

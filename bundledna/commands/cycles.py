@@ -19,7 +19,13 @@ import time
 from pathlib import Path
 
 from ..output import write_json, write_text_atomic
-from .common import add_jobs_option, add_mesh_options, read_problem_from_args
+from .common import (
+    add_bc_option,
+    add_jobs_option,
+    add_mesh_options,
+    add_order_option,
+    read_problem_from_args,
+)
 
 
 def register(sub) -> None:
@@ -37,9 +43,7 @@ def register(sub) -> None:
     p.add_argument(
         "--obj", metavar="OBJ", default=None, help="also write the polylines as OBJ v/l records"
     )
-    p.add_argument(
-        "--order", type=int, choices=(1, 2, 3), default=1, help="Lagrange element order (default 1)"
-    )
+    add_order_option(p)
     p.add_argument(
         "--bundles",
         default="all",
@@ -67,7 +71,7 @@ def register(sub) -> None:
     )
     add_mesh_options(p)
     add_jobs_option(p)
-    p.add_argument("--bc", default="neumann", help="boundary condition (default neumann)")
+    add_bc_option(p)
     p.set_defaults(func=run)
 
 

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..output import write_json, write_text_atomic
-from .common import add_mesh_options, read_problem_from_args
+from .common import add_bc_option, add_mesh_options, add_order_option, read_problem_from_args
 
 
 def register(sub) -> None:
@@ -48,14 +48,8 @@ def register(sub) -> None:
         help="phases of all generators (the varied one is ignored; default all 0)",
     )
     p.add_argument("--k", type=int, default=20, help="eigenvalues per phase (default 20)")
-    p.add_argument(
-        "--order", type=int, choices=(1, 2, 3), default=1, help="Lagrange element order (default 1)"
-    )
-    p.add_argument(
-        "--bc",
-        default="neumann",
-        help="boundary condition: neumann (default), dirichlet, or one per boundary loop",
-    )
+    add_order_option(p)
+    add_bc_option(p)
     add_mesh_options(p)
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.set_defaults(func=run)

@@ -11,7 +11,7 @@ import signal
 import sys
 
 from ..output import write_json
-from .common import add_weld_option
+from .common import add_order_option, add_weld_option
 
 
 def register(sub) -> None:
@@ -26,9 +26,7 @@ def register(sub) -> None:
     p.add_argument("dataset", metavar="DATASET", help="folder of meshes or CSV manifest")
     p.add_argument("--out", required=True, metavar="INDEX", help="index folder")
     p.add_argument("--k", type=int, default=50, help="descriptor values per bundle (default 50)")
-    p.add_argument(
-        "--order", type=int, choices=(1, 2, 3), default=1, help="Lagrange element order (default 1)"
-    )
+    add_order_option(p)
     p.add_argument(
         "--descriptor",
         choices=("trivial", "multi"),

@@ -6,7 +6,13 @@ import sys
 import time
 
 from ..output import write_json
-from .common import add_jobs_option, add_mesh_options, read_problem_from_args
+from .common import (
+    add_bc_option,
+    add_jobs_option,
+    add_mesh_options,
+    add_order_option,
+    read_problem_from_args,
+)
 
 
 def register(sub) -> None:
@@ -18,9 +24,7 @@ def register(sub) -> None:
     )
     p.add_argument("mesh", metavar="MESH", help="mesh file")
     p.add_argument("--k", type=int, default=50, help="eigenvalues per bundle (default 50)")
-    p.add_argument(
-        "--order", type=int, choices=(1, 2, 3), default=1, help="Lagrange element order (default 1)"
-    )
+    add_order_option(p)
     p.add_argument(
         "--bundles",
         default="all",
@@ -35,12 +39,7 @@ def register(sub) -> None:
         "(fraction of a turn, modulo 1), in the order of the JSON's 'generators'; 0 and 1/2 "
         "are the real bundles; other phases need an orientable surface",
     )
-    p.add_argument(
-        "--bc",
-        default="neumann",
-        help="boundary condition: neumann (default), dirichlet, or one per boundary "
-        "loop, comma-separated, loops ordered by smallest vertex index",
-    )
+    add_bc_option(p)
     add_mesh_options(p)
     add_jobs_option(p)
     p.add_argument(
