@@ -9,6 +9,7 @@ and dies with its parent.
 from __future__ import annotations
 
 import os
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -135,6 +136,21 @@ def _describe_deaths(processes) -> str:
     return f" ({', '.join(sorted(codes))})" if codes else ""
 
 
+@contextmanager
+def _sigint_held():
+    """SIGINT blocked in this thread for the duration, delivered when it ends."""
+    import signal
+
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
 def solve_parallel(chis: list[str], workers: int, ctx, state: dict, progress) -> list:
     """Bundles in a pool of forked processes; results in the order of ``chis``.
 
@@ -152,7 +168,11 @@ def solve_parallel(chis: list[str], workers: int, ctx, state: dict, progress) ->
     pending: dict = {}
     ok = False
     try:
-        pending = {pool.submit(_worker_solve, chis[0]): 0}
+        # A Ctrl-C arriving while the processes are forked is swallowed by the at-fork
+        # handlers (logging's), and the run would go on as if nothing happened: hold it back
+        # until the fork is over, when it raises KeyboardInterrupt here as usual.
+        with _sigint_held():
+            pending = {pool.submit(_worker_solve, chis[0]): 0}
         # with fork the pool starts all its processes at the first submit; keep them to
         # report how one died and to stop the others on an error
         processes = list((getattr(pool, "_processes", None) or {}).values())
