@@ -97,12 +97,27 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {_one_line(exc)}", file=sys.stderr)
         return 1
     except Exception as exc:  # the contract: one line, exit 2, no traceback unless --debug
+        if _interrupted(exc):
+            print("error: interrupted", file=sys.stderr)
+            return 130
         if args.debug:
             raise
         print(f"internal error: {type(exc).__name__}: {_one_line(exc)}", file=sys.stderr)
         return 2
     finally:
         weld_log.removeHandler(weld_report)
+
+
+def _interrupted(exc: BaseException) -> bool:
+    """Whether a Ctrl-C caused ``exc``: an extension module whose import it interrupted
+    raises ``ImportError("initialization failed")`` from the KeyboardInterrupt."""
+    seen: set[int] = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 def _one_line(exc: BaseException) -> str:

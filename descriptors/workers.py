@@ -137,18 +137,27 @@ def _describe_deaths(processes) -> str:
 
 
 @contextmanager
-def _sigint_held():
-    """SIGINT blocked in this thread for the duration, delivered when it ends."""
-    import signal
+def _interrupt_deferred():
+    """A Ctrl-C during the block is held back and delivered when the block ends.
 
-    if not hasattr(signal, "pthread_sigmask"):
-        yield
+    Blocking SIGINT in this thread would not do: the kernel hands a process-directed signal to
+    any other thread (the pool's), and Python raises it here all the same. A handler that only
+    records it does.
+    """
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield  # only the main thread receives Python's signal handlers
         return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    caught: list[int] = []
+    old = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        signal.signal(signal.SIGINT, old)
+        if caught:
+            signal.raise_signal(signal.SIGINT)
 
 
 def solve_parallel(chis: list[str], workers: int, ctx, state: dict, progress) -> list:
@@ -168,16 +177,16 @@ def solve_parallel(chis: list[str], workers: int, ctx, state: dict, progress) ->
     pending: dict = {}
     ok = False
     try:
-        # A Ctrl-C arriving while the processes are forked is swallowed by the at-fork
-        # handlers (logging's), and the run would go on as if nothing happened: hold it back
-        # until the fork is over, when it raises KeyboardInterrupt here as usual.
-        with _sigint_held():
-            pending = {pool.submit(_worker_solve, chis[0]): 0}
-        # with fork the pool starts all its processes at the first submit; keep them to
-        # report how one died and to stop the others on an error
-        processes = list((getattr(pool, "_processes", None) or {}).values())
-        for i in range(1, len(chis)):
-            pending[pool.submit(_worker_solve, chis[i])] = i  # raises once the pool broke
+        # A Ctrl-C arriving while the processes are forked would be swallowed by the at-fork
+        # handlers (logging's) and the run would go on; one arriving between a process's start
+        # and its registration in the pool would leave a worker nobody stops, and the exit
+        # would wait for it forever. Hold it back until the pool is complete and fed.
+        with _interrupt_deferred():
+            for i, chi in enumerate(chis):
+                pending[pool.submit(_worker_solve, chi)] = i  # raises once the pool broke
+            # with fork the pool starts all its processes at the first submit; keep them to
+            # report how one died and to stop the others on an error
+            processes = list((getattr(pool, "_processes", None) or {}).values())
         done = 0
         while pending:
             finished, _ = wait(pending, return_when=FIRST_COMPLETED)
@@ -202,12 +211,14 @@ def solve_parallel(chis: list[str], workers: int, ctx, state: dict, progress) ->
         if ok:
             pool.shutdown(wait=True)
         else:
-            # an error or an interrupt: do not wait for bundles nobody will read. The pool's
-            # manager thread sees the workers end and reaps them; shutdown waits for it.
-            for fut in pending:
-                fut.cancel()
-            for proc in processes:
+            # an error or an interrupt: do not wait for bundles nobody will read. The workers
+            # hold nothing worth saving, so they are killed; the pool's manager thread sees
+            # them end, and shutdown waits for it. The futures are left to the pool: one
+            # cancelled here would make its manager thread fail on it (InvalidStateError).
+            current = list((getattr(pool, "_processes", None) or {}).values())
+            for proc in {id(p): p for p in processes + current}.values():
                 if proc.exitcode is None:
-                    proc.terminate()
+                    proc.kill()
+                proc.join(timeout=5.0)
             pool.shutdown(wait=True, cancel_futures=True)
     return out  # type: ignore[return-value]

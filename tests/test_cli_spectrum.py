@@ -129,3 +129,19 @@ def test_json_to_a_device_writes_in_place(torus_file, tmp_path):
     reader.join(timeout=30)
     assert stat.S_ISFIFO(os.stat(fifo).st_mode)  # still a pipe, not replaced by a file
     assert json.loads(got["text"])["k"] == 3
+
+
+def test_interrupted_extension_import_is_an_interrupt(torus_file, monkeypatch, capsys):
+    # Ctrl-C during a pybind11 module's import surfaces as ImportError("initialization
+    # failed") raised from the KeyboardInterrupt: still an interruption, exit 130
+    import bundledna.commands.spectrum as command
+
+    def run(args):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:
+            raise ImportError("initialization failed") from exc
+
+    monkeypatch.setattr(command, "run", run)
+    assert main(["spectrum", str(torus_file)]) == 130
+    assert capsys.readouterr().err.strip().splitlines() == ["error: interrupted"]

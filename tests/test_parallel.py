@@ -130,6 +130,30 @@ def test_killed_worker_is_a_clear_error_not_a_hang(genus2, monkeypatch):
         assert not proc.is_alive()
 
 
+@pytest.mark.timeout(60)
+def test_ctrl_c_while_the_pool_starts_leaves_no_worker(genus2, monkeypatch):
+    # a Ctrl-C between the fork of the workers and the start of the pool's manager thread left
+    # workers that nobody stopped, and the exit waited for them forever (found by the SIGINT
+    # test of ``index``): it is held back until the pool is complete, then the workers stop
+    import multiprocessing as mp
+    from concurrent.futures import process
+
+    launch = process.ProcessPoolExecutor._launch_processes
+
+    def interrupted(self):
+        launch(self)
+        signal.raise_signal(signal.SIGINT)
+
+    monkeypatch.setattr(process.ProcessPoolExecutor, "_launch_processes", interrupted)
+    before = set(mp.active_children())
+    with pytest.raises(KeyboardInterrupt):
+        solve_bundles(genus2, K, "all", workers=2)
+    started = set(mp.active_children()) - before
+    for proc in started:
+        proc.join(timeout=10)
+    assert not [proc for proc in started if proc.is_alive()]
+
+
 def test_no_fork_falls_back_to_serial(genus2, serial, monkeypatch, caplog):
     monkeypatch.setattr(spectra_mod, "_fork_context", lambda: (None, "no fork here"))
     with caplog.at_level("WARNING", logger="descriptors.spectra"):
