@@ -14,6 +14,12 @@ methods iterate on the factorization:
   single-vector reorthogonalization was 76 % of its time (memory-bound BLAS-2).
 
 Small problems go to LAPACK's dense generalized solver.
+
+Complex Hermitian problems (flat U(1) bundles) take the same paths: the factorization is of
+the real symmetric embedding ``[[Re C, −Im C], [Im C, Re C]]`` of ``C = A − σB`` (2n real
+unknowns, SPD when C is), and one complex solve is one real solve of the embedding, while the
+Krylov method works on n complex unknowns and finds each eigenvalue once per complex
+multiplicity.
 """
 
 from __future__ import annotations
@@ -28,7 +34,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from .lanczos import DEFAULT_BLOCK, KrylovError, block_krylov_schur
+from .lanczos import DEFAULT_BLOCK, KrylovError, block_krylov_schur, column_dots, conj_t
 
 log = logging.getLogger(__name__)
 
@@ -85,8 +91,27 @@ class EigenResult:
     seconds: dict = field(default_factory=dict)
 
 
+def real_embedding(H: sp.spmatrix) -> sp.csc_matrix:
+    """``[[Re H, −Im H], [Im H, Re H]]``, real symmetric for Hermitian ``H``.
+
+    ``H (x + iy) = u + iv`` is ``embedding @ [x; y] = [u; v]``.
+    """
+    H = H.tocsc()
+    # explicit copies: the ``real``/``imag`` views of a sparse matrix share its data, and
+    # dropping zeros in place would overwrite it
+    Hr = sp.csc_matrix((H.data.real.copy(), H.indices.copy(), H.indptr.copy()), shape=H.shape)
+    Hi = sp.csc_matrix((H.data.imag.copy(), H.indices.copy(), H.indptr.copy()), shape=H.shape)
+    Hr.eliminate_zeros()
+    Hi.eliminate_zeros()
+    return sp.bmat([[Hr, -Hi], [Hi, Hr]], format="csc")
+
+
 class _Factor:
-    """Solve with (A − σB) by CHOLMOD or SuperLU, counting solves."""
+    """Solve with (A − σB) by CHOLMOD or SuperLU, counting solves (columns).
+
+    A complex Hermitian ``C`` is factorized through its real embedding; ``solve`` then takes
+    and returns complex arrays.
+    """
 
     def __init__(self, C: sp.csc_matrix, kind: str):
         t0 = time.perf_counter()
@@ -94,12 +119,15 @@ class _Factor:
         self.solves = 0
         self.seconds = 0.0  # time spent in solves
         self.kind = kind
+        self.complex = np.iscomplexobj(C)
+        if self.complex:
+            C = real_embedding(C)
         if kind == "cholmod":
             from cholespy import CholeskySolverD, MatrixType
 
             C = sp.tril(C, format="csc")  # cholespy reads the lower triangle only
             self._chol = CholeskySolverD(
-                self.n,
+                C.shape[0],
                 C.indptr.astype(np.int32),
                 C.indices.astype(np.int32),
                 np.ascontiguousarray(C.data, dtype=np.float64),
@@ -117,12 +145,16 @@ class _Factor:
     def solve(self, b: np.ndarray) -> np.ndarray:
         t0 = time.perf_counter()
         self.solves += 1 if b.ndim == 1 else b.shape[1]
+        if self.complex:
+            b = np.concatenate([b.real, b.imag])
         if self.kind == "cholmod":
             b = np.ascontiguousarray(b, dtype=np.float64)
             x = np.zeros_like(b)
             self._chol.solve(b, x)
         else:
             x = self._lu.solve(b)
+        if self.complex:
+            x = x[: self.n] + 1j * x[self.n :]
         self.seconds += time.perf_counter() - t0
         return x
 
@@ -176,7 +208,8 @@ def eigensolve(
     Parameters
     ----------
     A, B : sparse (n, n)
-        Symmetric; B positive definite, A − σB positive definite.
+        Symmetric, or complex Hermitian (see the module notes); B positive definite,
+        A − σB positive definite.
     k : int
         Number of eigenpairs, ``1 <= k <= n``.
     shift : float
@@ -246,12 +279,13 @@ def eigensolve(
     # faster too (0.72 vs 0.95 s, measured). The eigenvectors are returned in the input order.
     perm = reverse_cuthill_mckee(sp.csr_matrix(A), symmetric_mode=True)
     A, B = A.tocsr()[perm][:, perm], B.tocsr()[perm][:, perm]
+    dtype = np.complex128 if np.iscomplexobj(A) or np.iscomplexobj(B) else np.float64
     if X0 is not None:
-        X0 = np.asarray(X0, dtype=np.float64).reshape(n, -1)[perm]
+        X0 = np.asarray(X0, dtype=dtype).reshape(n, -1)[perm]
     if v0 is not None:
-        v0 = np.asarray(v0, dtype=np.float64)[perm]
+        v0 = np.asarray(v0, dtype=dtype)[perm]
     if exact is not None:
-        exact = np.asarray(exact, dtype=np.float64).reshape(n, -1)[perm]
+        exact = np.asarray(exact, dtype=dtype).reshape(n, -1)[perm]
     res = _eigensolve_sparse(
         A, B, k, shift, factorization, tol, v0, ncv, method, block, X0, maxiter, exact, t_start
     )
@@ -276,7 +310,7 @@ def _eigensolve_sparse(
     use_block = method == "block" or (method == "auto" and fac.kind == "cholmod")
     if use_block and k + 3 * block <= n:
         if X0 is None and v0 is not None:
-            X0 = np.asarray(v0, dtype=np.float64).reshape(n, 1)
+            X0 = np.asarray(v0).reshape(n, 1)
         Bcsr = B.tocsr()  # the block products run row-wise over several vectors
         locked = None if exact is None else _exact_pairs(A, Bcsr, exact, shift)
         try:
@@ -309,7 +343,7 @@ def _eigensolve_sparse(
                 raise EigenSolverError(str(exc)) from None
             log.warning("%s; falling back to ARPACK", exc)
     if v0 is None and X0 is not None:
-        v0 = np.asarray(X0, dtype=np.float64).reshape(n, -1).sum(axis=1)
+        v0 = np.asarray(X0).reshape(n, -1).sum(axis=1)
     return _arpack(A, B, k, shift, fac, tol, v0, ncv, maxiter, attempts, t_start)
 
 
@@ -364,17 +398,17 @@ def _polish(A, B, lam, X, shift, fac):
         return lam, X, res
     Y = fac.solve(np.ascontiguousarray(BX[:, bad]))
     for _ in range(2):  # B-orthogonal to the pairs that stay (no copy of them)
-        c = BX.T @ Y
+        c = conj_t(BX) @ Y
         c[bad] = 0.0
         Y -= X @ c
     BY = B @ Y
-    M = Y.T @ BY
-    L = np.linalg.cholesky(0.5 * (M + M.T))
-    Li = sla.solve_triangular(L, np.eye(L.shape[0]), lower=True).T
+    M = conj_t(Y) @ BY
+    L = np.linalg.cholesky(0.5 * (M + conj_t(M)))
+    Li = conj_t(sla.solve_triangular(L, np.eye(L.shape[0]), lower=True))
     Y, BY = Y @ Li, BY @ Li
     AY = A @ Y
-    H = Y.T @ AY
-    mu, U = np.linalg.eigh(0.5 * (H + H.T))
+    H = conj_t(Y) @ AY
+    mu, U = np.linalg.eigh(0.5 * (H + conj_t(H)))
     X[:, bad], lam = Y @ U, lam.copy()
     lam[bad] = mu
     res = res.copy()
@@ -389,15 +423,15 @@ def _residual_norms(AX, BX, lam, shift) -> np.ndarray:
     np.subtract(AX, R, out=R)
     floor = max(abs(shift), 1e-8 * float(np.abs(lam).max(initial=0.0)))
     # column norms without the n x k temporaries of np.linalg.norm
-    scale = np.maximum(np.abs(lam), floor) * np.sqrt(np.einsum("ij,ij->j", BX, BX))
-    return np.sqrt(np.einsum("ij,ij->j", R, R)) / np.where(scale > 0, scale, 1.0)
+    scale = np.maximum(np.abs(lam), floor) * np.sqrt(column_dots(BX, BX))
+    return np.sqrt(column_dots(R, R)) / np.where(scale > 0, scale, 1.0)
 
 
 def _arpack(A, B, k, shift, fac, tol, v0, ncv, maxiter, attempts, t_start) -> EigenResult:
     n = A.shape[0]
-    op = spla.LinearOperator((n, n), matvec=fac.solve, matmat=fac.solve, dtype=np.float64)
+    op = spla.LinearOperator((n, n), matvec=fac.solve, matmat=fac.solve, dtype=A.dtype)
     if v0 is None:
-        v0 = np.random.default_rng(0).standard_normal(n)
+        v0 = np.random.default_rng(0).standard_normal(n).astype(A.dtype)
     ncv0 = min(n - 1, max(2 * k + 1, 20)) if ncv is None else ncv
     tries = ((ncv0, 20 * n), (min(n - 1, 2 * ncv0 + 20), 100 * n))
     if maxiter is not None:

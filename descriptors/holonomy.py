@@ -23,13 +23,13 @@ edge, across which both factors change by the same phase), so each bundle's matr
 trivial one with one unit complex factor per nonzero.
 
 Eigenproblem. ``H = A_r + i A_i`` (``A_r`` symmetric, ``A_i`` antisymmetric) and ``B``
-likewise. The real symmetric embedding ``[[A_r, −A_i], [A_i, A_r]]`` acting on
-``(Re x, Im x)`` has the eigenvalues of ``H``, each twice (``x`` and ``i x``); it is solved
-with the real shift-invert machinery (:func:`descriptors.eigen.eigensolve`, CHOLMOD), and
-the doubled eigenvalues are merged. The embedding's two copies are coupled only through the
-nodes next to the generators (everywhere else the phase factors are 1); even so CHOLMOD's
-factorization of it took about 3 times a real bundle's on a 20k-vertex torus, and a solve
-about 2.5 times per column.
+likewise. :func:`descriptors.eigen.eigensolve` takes the complex Hermitian pair as it is: the
+block Krylov method works on the n complex unknowns (each eigenvalue found once per complex
+multiplicity), and the shift-invert solves go through a CHOLMOD factorization of the real
+symmetric embedding ``[[A_r, −A_i], [A_i, A_r]]`` of ``A − σB`` acting on ``(Re x, Im x)``.
+The embedding's two copies are coupled only through the nodes next to the generators
+(everywhere else the phase factors are 1); even so CHOLMOD's factorization of it took about 3
+times a real bundle's on a 20k-vertex torus, and a solve about 2.5 times per column.
 """
 
 from __future__ import annotations
@@ -41,15 +41,12 @@ import numpy as np
 import scipy.sparse as sp
 
 from .bundle import vertex_signs
-from .eigen import DENSE_LIMIT, EigenResult, eigensolve
+from .eigen import DENSE_LIMIT, EigenResult, eigensolve, real_embedding
 from .resources import check_memory
 from .topology import EdgeTopology, orientation
 
 # Phases closer than this to 0 or ½ (mod 1) count as real.
 REAL_PHASE_TOL = 1e-12
-
-# Doubled eigenvalues of the real embedding must agree to this relative tolerance.
-PAIR_TOL = 1e-8
 
 
 class HolonomyError(ValueError):
@@ -260,18 +257,6 @@ def hermitian_matrices(
     return A, B
 
 
-def real_embedding(H: sp.spmatrix) -> sp.csc_matrix:
-    """``[[Re H, −Im H], [Im H, Re H]]``, real symmetric for Hermitian ``H``."""
-    H = H.tocsc()
-    # explicit copies: the ``real``/``imag`` views of a sparse matrix share its data, and
-    # dropping zeros in place would overwrite it
-    Hr = sp.csc_matrix((H.data.real.copy(), H.indices.copy(), H.indptr.copy()), shape=H.shape)
-    Hi = sp.csc_matrix((H.data.imag.copy(), H.indices.copy(), H.indptr.copy()), shape=H.shape)
-    Hr.eliminate_zeros()
-    Hi.eliminate_zeros()
-    return sp.bmat([[Hr, -Hi], [Hi, Hr]], format="csc")
-
-
 def loop_exponents(structure: HolonomyStructure, F: np.ndarray, topo, loop) -> np.ndarray:
     """Integer exponents of the holonomy along a closed vertex loop, one per generator.
 
@@ -350,8 +335,8 @@ class HolonomySpectrum:
     chi : str or None
         The real bundle's χ when ``real``.
     solver : EigenResult
-        Provenance; for the complex problem, that of the real embedding (2n unknowns, 2k
-        eigenpairs).
+        Provenance; for the complex problem ``solves`` counts complex columns, each one
+        solve with the real embedding of ``A − σB``.
     """
 
     phases: np.ndarray
@@ -471,55 +456,18 @@ def holonomy_spectrum(
         raise EigenSolverError(
             f"k = {k} eigenpairs requested but the problem has only {nr} degrees of freedom"
         )
-    Ae, Be = real_embedding(A), real_embedding(B)
     sigma = default_shift(problem) if shift is None else shift
-    if Ae.shape[0] > DENSE_LIMIT:
-        check_memory(Ae, k=2 * k, what="the real embedding of the U(1) bundle")
-    res = eigensolve(Ae, Be, 2 * k, sigma, factorization=factorization, **eigen_options)
-    lam2 = res.eigenvalues
-    lam = lam2[0::2]
-    scale = np.maximum(np.abs(lam), abs(sigma))
-    gap = np.abs(lam2[1::2] - lam) / scale
-    if gap.max(initial=0.0) > PAIR_TOL:
-        from .eigen import EigenSolverError
-
-        j = int(np.argmax(gap))
-        raise EigenSolverError(
-            f"the real embedding's eigenvalues are not paired (eigenvalue {j}: "
-            f"{lam2[2 * j]:.12g} vs {lam2[2 * j + 1]:.12g}); try a tighter tol"
-        )
-    resid = np.maximum(res.residuals[0::2], res.residuals[1::2])
-    X = None
+    if A.shape[0] > DENSE_LIMIT:
+        # the factorization is of the real embedding: 2n unknowns, twice the entries
+        check_memory(real_embedding(A), k=2 * k, what="the real embedding of the U(1) bundle")
+    res = eigensolve(A, B, k, sigma, factorization=factorization, **eigen_options)
+    lam, X = res.eigenvalues, None
     if keep_eigenvectors:
-        lam, X = _complex_ritz(A, B, res.eigenvectors, k)
+        X = res.eigenvectors
         if keep is not None:
-            full = np.zeros((n, k), dtype=np.complex128)
-            full[keep] = X
-            X = full
-    return HolonomySpectrum(a, lam, X, resid, False, None, res)
-
-
-def _complex_ritz(A, B, Y: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
-    """Complex B-orthonormal eigenvectors from the embedding's 2k real ones.
-
-    ``(Re x, Im x)`` and ``(−Im x, Re x)`` are the same complex direction, so the 2k vectors
-    span k complex dimensions: keep the k dominant directions of their Gram matrix and do a
-    Rayleigh–Ritz there.
-    """
-    nr = A.shape[0]
-    Z = Y[:nr] + 1j * Y[nr:]
-    G = Z.conj().T @ (B @ Z)
-    s, U = np.linalg.eigh(0.5 * (G + G.conj().T))
-    U, s = U[:, -k:], s[-k:]
-    W = Z @ (U / np.sqrt(s)[None, :])
-    BW = B @ W
-    M = W.conj().T @ BW
-    # re-orthonormalize against rounding before the Ritz step
-    L = np.linalg.cholesky(0.5 * (M + M.conj().T))
-    W = W @ np.linalg.inv(L.conj().T)
-    H = W.conj().T @ (A @ W)
-    mu, V = np.linalg.eigh(0.5 * (H + H.conj().T))
-    return mu, W @ V
+            X = np.zeros((n, k), dtype=np.complex128)
+            X[keep] = res.eigenvectors
+    return HolonomySpectrum(a, lam, X, res.residuals, False, None, res)
 
 
 __all__ = [

@@ -4,7 +4,8 @@
 the eigenvalues λ = σ + 1/θ of A f = λ B f nearest above σ. The method keeps a B-orthonormal
 basis ``Q`` (contiguous columns) and the exact relation ``T Q[:, :m] = Q[:, :m + b] G``,
 so Rayleigh–Ritz is on the small matrix ``G[:m, :m]`` and the residual of a Ritz pair is read
-off ``G`` without touching the basis.
+off ``G`` without touching the basis. A complex Hermitian ``B`` (flat U(1) bundles) makes the
+basis complex and every transpose a conjugate transpose; the θ stay real.
 
 Where the dense work goes, and why it is shaped this way (measured at n = 100k, k = 50):
 
@@ -61,13 +62,28 @@ class KrylovError(RuntimeError):
     """The block Krylov–Schur iteration did not converge."""
 
 
-def _inner(Q: np.ndarray, W: np.ndarray) -> np.ndarray:
-    """``Qᵀ W`` for an F-ordered basis block and a C-ordered block of a few columns.
+def conj_t(X: np.ndarray) -> np.ndarray:
+    """The conjugate transpose (a view for real arrays)."""
+    return X.conj().T if np.iscomplexobj(X) else X.T
 
-    Written as ``(Wᵀ Q)ᵀ``: OpenBLAS streams the basis 1.4× faster in that form (9.4 vs
-    13.0 ms at n = 100k, 120 x 4, one thread, measured).
+
+def _inner(Q: np.ndarray, W: np.ndarray) -> np.ndarray:
+    """``Qᴴ W`` for an F-ordered basis block and a C-ordered block of a few columns.
+
+    Written as ``(Wᴴ Q)ᴴ``: OpenBLAS streams the basis 1.4× faster in that form (9.4 vs
+    13.0 ms at n = 100k, 120 x 4, one thread, measured), and the conjugates are of the
+    small blocks only.
     """
-    return (W.T @ Q).T
+    return conj_t(conj_t(W) @ Q)
+
+
+def column_dots(W: np.ndarray, V: np.ndarray) -> np.ndarray:
+    """``Re(wᴴ v)`` for each pair of columns of ``W`` and ``V`` (squared norms for W = V)."""
+    if np.iscomplexobj(W) or np.iscomplexobj(V):
+        # on the real and imaginary views: no conjugated copy of W
+        W, V = np.asarray(W, dtype=np.complex128), np.asarray(V, dtype=np.complex128)
+        return np.einsum("ij,ij->j", W.real, V.real) + np.einsum("ij,ij->j", W.imag, V.imag)
+    return np.einsum("ij,ij->j", W, V)
 
 
 def _subtract(W: np.ndarray, Q: np.ndarray, h: np.ndarray) -> None:
@@ -87,25 +103,26 @@ def _chol_qr(
     rows in ``R``.
     """
     b = W.shape[1]
-    M = W.T @ BW
-    d = np.sqrt(np.maximum(np.diag(M), 0.0))
+    M = conj_t(W) @ BW
+    d = np.sqrt(np.maximum(np.diag(M).real, 0.0))
     dinv = np.divide(1.0, d, out=np.zeros_like(d), where=d > 0)
-    Ms = dinv[:, None] * (0.5 * (M + M.T)) * dinv[None, :]
+    Ms = dinv[:, None] * (0.5 * (M + conj_t(M))) * dinv[None, :]
     L = None
     try:
         L = np.linalg.cholesky(Ms)
-        if np.diag(L).min() < 1e-6:  # nearly dependent: CholQR would lose orthogonality
+        if np.diag(L).real.min() < 1e-6:  # nearly dependent: CholQR would lose orthogonality
             L = None
     except np.linalg.LinAlgError:
         pass
     if L is not None:
         # a b x b triangular inverse and one GEMM: cheaper than a triangular solve with n
         # right-hand sides, and as accurate at this size
-        Li = dinv[:, None] * sla.solve_triangular(L, np.eye(b), lower=True, check_finite=False).T
+        Linv = sla.solve_triangular(L, np.eye(b), lower=True, check_finite=False)
+        Li = dinv[:, None] * conj_t(Linv)
         # Wn F-ordered (it goes into the basis' columns), BWn C-ordered (the next solve's
         # right-hand side)
-        Wn, BWn, R = (Li.T @ W.T).T, BW @ Li, L.T * d[None, :]
-        if np.abs(Wn.T @ BWn - np.eye(b)).max() > 1e-12:  # ill-conditioned block: once more
+        Wn, BWn, R = (Li.T @ W.T).T, BW @ Li, conj_t(L) * d[None, :]
+        if np.abs(conj_t(Wn) @ BWn - np.eye(b)).max() > 1e-12:  # ill-conditioned block: once more
             Wn, BWn, R2 = _chol_qr(Wn, B @ Wn, B, Q, rng)
             R = R2 @ R
         return Wn, BWn, R
@@ -114,20 +131,28 @@ def _chol_qr(
     keep = s > 1e-10 * max(s[-1], 1e-300)
     sq = np.sqrt(s[keep])
     Wk = W @ ((dinv[:, None] * U[:, keep]) / sq[None, :])
-    Rk = (sq[:, None] * U[:, keep].T) * d[None, :]
+    Rk = (sq[:, None] * conj_t(U[:, keep])) * d[None, :]
     # dividing by small singular values amplified what was left along Q
     for _ in range(2):
-        Wk -= Q @ (Q.T @ (B @ Wk))
+        Wk -= Q @ _inner(Q, B @ Wk)
     Wk, BWk, R1 = _chol_qr(Wk, B @ Wk, B, Q, rng)
-    Z = rng.standard_normal((W.shape[0], b - Wk.shape[1]))
+    Z = _random((W.shape[0], b - Wk.shape[1]), rng, W.dtype)
     basis = np.hstack([Q, Wk])
     for _ in range(2):
-        Z -= basis @ (basis.T @ (B @ Z))
+        Z -= basis @ _inner(basis, B @ Z)
     Zn, BZn, _ = _chol_qr(Z, B @ Z, B, basis, rng)
     Wn = np.ascontiguousarray(np.hstack([Wk, Zn]))
     BWn = np.ascontiguousarray(np.hstack([BWk, BZn]))
-    R = np.vstack([R1 @ Rk, np.zeros((b - Wk.shape[1], b))])
+    R = np.vstack([R1 @ Rk, np.zeros((b - Wk.shape[1], b), dtype=R1.dtype)])
     return Wn, BWn, R
+
+
+def _random(shape: tuple[int, int], rng: np.random.Generator, dtype) -> np.ndarray:
+    """Standard normal real, or complex with independent real and imaginary parts."""
+    Z = rng.standard_normal(shape)
+    if np.issubdtype(dtype, np.complexfloating):
+        Z = Z + 1j * rng.standard_normal(shape)
+    return Z
 
 
 def block_krylov_schur(
@@ -185,9 +210,12 @@ def block_krylov_schur(
     n = B.shape[0]
     rng = np.random.default_rng(seed)
     b = int(block)
-    start = rng.standard_normal((n, b))
+    dtype = np.complex128 if np.iscomplexobj(B) else np.float64
+    start = _random((n, b), rng, dtype)
     if X0 is not None:
-        X0 = np.asarray(X0, dtype=np.float64).reshape(n, -1)
+        X0 = np.asarray(X0).reshape(n, -1)
+        if np.iscomplexobj(X0) and dtype == np.float64:
+            raise ValueError("a complex warm start for a real problem")
         # All k previous eigenvectors as the start would make every block k columns wide
         # (measured 3x slower than a cold start); their random combinations carry the
         # information in a block of the usual width.
@@ -206,13 +234,13 @@ def block_krylov_schur(
         theta_l, X_l = np.asarray(locked[0], dtype=np.float64), np.asarray(locked[1])
         nl = X_l.shape[1]
         cap += nl
-    Q = np.zeros((n, cap), order="F")
-    G = np.zeros((cap, cap))
+    Q = np.zeros((n, cap), dtype=dtype, order="F")
+    G = np.zeros((cap, cap), dtype=dtype)
     if nl:
         Q[:, :nl] = X_l
         G[:nl, :nl] = np.diag(theta_l)
         for _ in range(2):
-            start -= Q[:, :nl] @ (Q[:, :nl].T @ (B @ start))
+            start -= Q[:, :nl] @ _inner(Q[:, :nl], B @ start)
     Wn, BQp, _ = _chol_qr(start, B @ start, B, Q[:, :nl], rng)
     Q[:, nl : nl + b] = Wn
     loc0 = nl  # first column with structurally nonzero coefficients
@@ -225,20 +253,20 @@ def block_krylov_schur(
         steps += 1
         # Structural coefficients, known from G by the B-symmetry of T.
         if ndone > loc0:
-            _subtract(W, Q[:, loc0:ndone], G[ndone:nq, loc0:ndone].T)
-        alpha = BQp.T @ W
-        alpha = 0.5 * (alpha + alpha.T)
+            _subtract(W, Q[:, loc0:ndone], conj_t(G[ndone:nq, loc0:ndone]))
+        alpha = conj_t(BQp) @ W
+        alpha = 0.5 * (alpha + conj_t(alpha))
         W -= Q[:, ndone:nq] @ alpha
-        G[loc0:ndone, ndone:nq] = G[ndone:nq, loc0:ndone].T
+        G[loc0:ndone, ndone:nq] = conj_t(G[ndone:nq, loc0:ndone])
         G[ndone:nq, ndone:nq] = alpha
         # Rounding left along the basis: one CGS pass, a second one if DGKS asks. Every other
         # step the first pass leaves out the older active columns (see _SKIP_RATIO).
         partial = steps % 2 == 0 and loc0 > nl and ratio <= _SKIP_RATIO and partial_ok
         for it in range(3):
             BW = B @ W
-            before = np.einsum("ij,ij->j", W, BW)
+            before = column_dots(W, BW)
             if it == 0 and partial:
-                h = np.zeros((nq, bs))
+                h = np.zeros((nq, bs), dtype=dtype)
                 h[:nl] = _inner(Q[:, :nl], BW)
                 h[loc0:nq] = _inner(Q[:, loc0:nq], BW)
                 _subtract(W, Q[:, :nl], h[:nl])
@@ -251,7 +279,7 @@ def block_krylov_schur(
                     partial_ok = grown <= _SKIP_GROWN
                 _subtract(W, Q[:, :nq], h)
             G[:nq, ndone:nq] += h
-            after = before - np.einsum("ij,ij->j", h, h)
+            after = before - np.einsum("ij,ij->j", h.conj(), h).real
             if np.all(after > _DGKS**2 * before):
                 break
         was_partial = partial
@@ -265,7 +293,7 @@ def block_krylov_schur(
             continue
         # Rayleigh–Ritz on the active part; locked pairs keep their θ.
         H = G[nl:ndone, nl:ndone]
-        theta, Y = np.linalg.eigh(0.5 * (H + H.T))
+        theta, Y = np.linalg.eigh(0.5 * (H + conj_t(H)))
         # largest |θ|: the eigenvalues nearest σ, also when A − σB is indefinite
         order = np.argsort(-np.abs(theta), kind="stable")
         theta, Y = theta[order], Y[:, order]
@@ -276,7 +304,7 @@ def block_krylov_schur(
         nconv = ka if ok.all() else int(np.argmin(ok))
         if nconv >= ka:
             X = np.hstack([Q[:, :nl], (Y[:, :ka].T @ Q[:, nl:ndone].T).T])
-            th = np.concatenate([np.diag(G)[:nl], theta[:ka]])
+            th = np.concatenate([np.diag(G)[:nl].real, theta[:ka]])
             order = np.argsort(-np.abs(th), kind="stable")
             return th[order], X[:, order], steps
         if steps >= maxiter:
@@ -293,7 +321,7 @@ def block_krylov_schur(
             rot = (Y[:, :keep].T @ Q[:, nl:ndone].T).T
             pend = Q[:, ndone:nq].copy(order="F")
             Gb = G[ndone:nq, nl:ndone] @ Y[:, :keep]
-            lockedG = np.diag(G)[:nl].copy()
+            lockedG = np.diag(G)[:nl].copy()  # real: Ritz values
             Q[:, nl : nl + keep] = rot
             del rot
             G[:] = 0.0

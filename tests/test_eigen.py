@@ -216,3 +216,49 @@ def test_partial_reorthogonalization_changes_nothing(torus, reference, monkeypat
         assert rel(ref["10"][1].eigenvalues, r.eigenvalues) < 1e-10
         G = r.eigenvectors.T @ (B @ r.eigenvectors)
         assert np.abs(G - np.eye(K)).max() < 1e-12
+
+
+@pytest.fixture(scope="module")
+def hermitian(torus):
+    from descriptors.holonomy import hermitian_matrices, problem_structure
+
+    p, _ = torus
+    A, B = hermitian_matrices(problem_structure(p), p.discretization, np.array([0.3, 0.15]))
+    lam = sla.eigh(A.toarray(), B.toarray(), subset_by_index=[0, K - 1], eigvals_only=True)
+    return A, B, lam, default_shift(p)
+
+
+@pytest.mark.parametrize(
+    "opts",
+    [
+        {},
+        {"method": "block", "ncv": 2 * K + 8},  # thick restarts with a complex basis
+        {"method": "arpack"},
+        {"factorization": "superlu"},
+    ],
+)
+def test_complex_hermitian_problem(hermitian, opts):
+    # flat U(1) bundles: the Krylov method runs on the n complex unknowns (each eigenvalue
+    # once), the solves go through the real embedding of A - sigma B
+    A, B, lam, sig = hermitian
+    assert np.iscomplexobj(A) and abs(A - A.conj().T).max() < 1e-14
+    r = eigensolve(A, B, K, sig, **opts)
+    assert r.method == opts.get("method", "block" if "factorization" not in opts else "arpack")
+    assert rel(lam, r.eigenvalues) < 1e-10
+    assert r.residuals.max() < 1e-9
+    X = r.eigenvectors
+    assert np.iscomplexobj(X) and X.shape == (A.shape[0], K)
+    assert np.abs(X.conj().T @ (B @ X) - np.eye(K)).max() < 1e-9
+    R = A @ X - (B @ X) * r.eigenvalues[None, :]
+    assert np.abs(R).max() < 1e-8 * r.eigenvalues.max()
+
+
+def test_complex_warm_start_and_real_problem_refuses_complex_start(hermitian, torus):
+    A, B, lam, sig = hermitian
+    cold = eigensolve(A, B, K, sig)
+    warm = eigensolve(A, B, K, sig, X0=cold.eigenvectors[:, :5])
+    assert rel(lam, warm.eigenvalues) < 1e-10
+    with pytest.raises(ValueError, match="complex warm start"):
+        lanczos.block_krylov_schur(
+            B.real.tocsr(), lambda R: R, 4, X0=np.ones((A.shape[0], 1), dtype=complex)
+        )

@@ -160,7 +160,8 @@ def run_targets(out: Path, reps: int) -> dict:
             case["worker_peak_vs_lapy"] = case["worker_peak_mib"] / case["lapy"]["rss_mib"]
     doc["cases"]["genus2 89k all bundles"] = case
 
-    # 3. a flat U(1) bundle against a real one on the same mesh (the 2n real embedding)
+    # 3. a flat U(1) bundle against a real one on the same mesh (complex Krylov, the solves
+    # through the 2n real embedding)
     tor = meshes["torus 20k"]
     base = {"tool": "bundledna", "mesh": tor, "k": K, "read": True}
     rows = _alternate(
