@@ -68,6 +68,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from descriptors.workers import retain_freed_memory
+
+    retain_freed_memory()  # bundle after bundle reuses the same memory (see there)
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

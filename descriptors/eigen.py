@@ -154,7 +154,9 @@ class _Factor:
         else:
             x = self._lu.solve(b)
         if self.complex:
-            x = x[: self.n] + 1j * x[self.n :]
+            z = np.empty(x[: self.n].shape, dtype=np.complex128)
+            z.real, z.imag = x[: self.n], x[self.n :]
+            x = z
         self.seconds += time.perf_counter() - t0
         return x
 

@@ -279,3 +279,30 @@ for _ in range(20):
     while any(alive(w) for w in workers) and time.monotonic() < t_end:
         time.sleep(0.1)
     assert not any(alive(w) for w in workers)
+
+
+def test_freed_memory_is_retained_for_reuse():
+    # freed blocks above glibc's mmap threshold go back to the system, and the next one
+    # faults in (and zeroes) every page again; retained, they stay resident for reuse
+    import subprocess
+    import sys
+
+    script = """
+import os, sys
+import numpy as np
+from descriptors.workers import retain_freed_memory
+if sys.argv[1] == "retain":
+    assert retain_freed_memory()
+def rss():
+    return int(open("/proc/self/statm").read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+r0 = rss(); a = np.ones(2**24); del a  # 128 MiB
+print((rss() - r0) / 2**20)
+"""
+    kept = {}
+    for mode in ("default", "retain"):
+        out = subprocess.run(
+            [sys.executable, "-c", script, mode], capture_output=True, text=True, check=True
+        )
+        kept[mode] = float(out.stdout.split()[-1])
+    assert kept["default"] < 16, kept
+    assert kept["retain"] > 120, kept
