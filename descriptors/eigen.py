@@ -282,6 +282,7 @@ def eigensolve(
     perm = reverse_cuthill_mckee(sp.csr_matrix(A), symmetric_mode=True)
     A, B = A.tocsr()[perm][:, perm], B.tocsr()[perm][:, perm]
     dtype = np.complex128 if np.iscomplexobj(A) or np.iscomplexobj(B) else np.float64
+    A, B = A.astype(dtype, copy=False), B.astype(dtype, copy=False)  # the Krylov basis' type
     if X0 is not None:
         X0 = np.asarray(X0, dtype=dtype).reshape(n, -1)[perm]
     if v0 is not None:

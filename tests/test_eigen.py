@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.linalg as sla
+from scipy.sparse import diags as sp_diags
 
 from descriptors import eigen, lanczos
 from descriptors.eigen import EigenSolverError, eigensolve
@@ -262,3 +263,12 @@ def test_complex_warm_start_and_real_problem_refuses_complex_start(hermitian, to
         lanczos.block_krylov_schur(
             B.real.tocsr(), lambda R: R, 4, X0=np.ones((A.shape[0], 1), dtype=complex)
         )
+
+
+def test_complex_stiffness_with_real_mass(hermitian):
+    # a real (e.g. lumped) mass with a complex stiffness is still a Hermitian problem
+    A, B, _, sig = hermitian
+    Bd = sp_diags(np.asarray(B.real.sum(axis=1)).ravel())
+    lam = sla.eigh(A.toarray(), Bd.toarray(), subset_by_index=[0, K - 1], eigvals_only=True)
+    r = eigensolve(A, Bd, K, sig)
+    assert r.method == "block" and rel(lam, r.eigenvalues) < 1e-10
