@@ -1,8 +1,10 @@
 """``bundledna experiment NAME --out DIR``: the paper's experiments and figures.
 
-NAME is one of ``deformation`` (seed §4.1.3, Fig. 6), ``figures`` (Figs. 5, 7, 8, 9 and the
-validation table), ``retrieval`` (the retrieval study) and ``dataset`` (write the generated
-labelled dataset only). Progress goes to stderr; every number is written next to its figure.
+NAME is one of ``deformation`` (seed §4.1.3, Fig. 6), ``holonomy-sweep`` (the deformation SNR
+of flat U(1) bundles as the holonomy phase around the thickened tube runs over [0, ½]),
+``figures`` (Figs. 5, 7, 8, 9 and the validation table), ``retrieval`` (the retrieval study)
+and ``dataset`` (write the generated labelled dataset only). Progress goes to stderr; every
+number is written next to its figure.
 """
 
 from __future__ import annotations
@@ -10,7 +12,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-NAMES = ("deformation", "figures", "retrieval", "dataset")
+NAMES = ("deformation", "holonomy-sweep", "figures", "retrieval", "dataset")
 
 
 def register(sub) -> None:
@@ -19,12 +21,19 @@ def register(sub) -> None:
         help="run one of the paper's experiments",
         description="Run an experiment and write its figures (PNG) and raw numbers (CSV/JSON) "
         "to --out. deformation: spectral curves and sensitivity of every bundle while one handle "
-        "thickens; figures: the paper's figures and the validation table; retrieval: baseline "
-        "vs trivial vs multi-bundle Shape-DNA on a generated dataset; dataset: write the dataset.",
+        "thickens; holonomy-sweep: the same SNR for flat U(1) bundles whose holonomy around the "
+        "thickened tube runs over [0, 1/2]; figures: the paper's figures and the validation "
+        "table; retrieval: baseline vs trivial vs multi-bundle Shape-DNA on a generated dataset; "
+        "dataset: write the dataset.",
     )
     p.add_argument("name", choices=NAMES, help="which experiment")
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--frames", type=int, default=30, help="deformation: frames (default 30)")
+    p.add_argument(
+        "--frames",
+        type=int,
+        default=None,
+        help="deformation, holonomy-sweep: frames (default 30; holonomy-sweep --quick: 4)",
+    )
     p.add_argument(
         "--quick",
         action="store_true",
@@ -42,7 +51,7 @@ def register(sub) -> None:
 
 def run(args) -> int:
     out = Path(args.out)
-    if args.frames < 2:
+    if args.frames is not None and args.frames < 2:
         raise ValueError(f"--frames must be at least 2, got {args.frames}")
     if args.jobs == 0 or args.jobs < -1:
         raise ValueError(f"--jobs must be positive or -1, got {args.jobs}")
@@ -50,7 +59,16 @@ def run(args) -> int:
     if args.name == "deformation":
         from experiments.deformation import main
 
-        main(out, frames=args.frames, quick=args.quick, kitten=False if args.no_shared else None)
+        main(
+            out,
+            frames=30 if args.frames is None else args.frames,
+            quick=args.quick,
+            kitten=False if args.no_shared else None,
+        )
+    elif args.name == "holonomy-sweep":
+        from experiments.holonomy_sweep import main
+
+        main(out, frames=args.frames, quick=args.quick, kitten=not args.no_shared)
     elif args.name == "figures":
         from experiments.figures import main
 
