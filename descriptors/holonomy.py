@@ -28,8 +28,9 @@ block Krylov method works on the n complex unknowns (each eigenvalue found once 
 multiplicity), and the shift-invert solves go through a CHOLMOD factorization of the real
 symmetric embedding ``[[A_r, −A_i], [A_i, A_r]]`` of ``A − σB`` acting on ``(Re x, Im x)``.
 The embedding's two copies are coupled only through the nodes next to the generators
-(everywhere else the phase factors are 1); even so CHOLMOD's factorization of it took about 3
-times a real bundle's on a 20k-vertex torus, and a solve about 2.5 times per column.
+(everywhere else the phase factors are 1); even so CHOLMOD's factorization of it took 2.1–2.3
+times a real bundle's on a 20k-vertex torus, and a block solve 2.2 times (alone; 2.8 times
+inside the iteration).
 """
 
 from __future__ import annotations
