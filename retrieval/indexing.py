@@ -119,6 +119,7 @@ def compute_shape(key: str, path: str, params: dict) -> dict:
     """
     from threadpoolctl import threadpool_limits
 
+    from descriptors.lowest_bundles import lowest_bundles, lowest_descriptor
     from descriptors.mesh_io import read_mesh
     from descriptors.shape_dna import required_k, shape_dna
     from descriptors.spectra import prepare, solve_bundles
@@ -146,10 +147,19 @@ def compute_shape(key: str, path: str, params: dict) -> dict:
             beta = problem.beta
             capped = p.descriptor == "multi" and beta > p.max_beta
             multi = p.descriptor == "multi" and not capped
+            # past the cap: the bundles of lowest λ₀ are a basis-independent choice that
+            # costs O(lowest · β) small solves instead of 2^β full ones
+            search = lowest_bundles(problem, p.lowest) if capped and p.lowest > 0 else None
+            if multi:
+                bundles = "all"
+            elif search is not None:
+                bundles = ["0" * beta, *search.chis]
+            else:
+                bundles = "trivial"
             spectra = solve_bundles(
                 problem,
                 required_k(p.k),
-                "all" if multi else "trivial",
+                bundles,
                 max_beta=max(p.max_beta, beta if multi else 0),
                 keep_eigenvectors=False,  # descriptors need the eigenvalues only
                 workers=params.get("bundle_workers", 1),
@@ -157,14 +167,27 @@ def compute_shape(key: str, path: str, params: dict) -> dict:
             opts = dict(k=p.k, normalization=p.normalization, reweight=p.reweight)
             trivial = shape_dna(spectra, form="trivial", **opts).values
             ranked = shape_dna(spectra, form="ranked", **opts).values if multi else None
-            main = shape_dna(spectra, form="pooled", **opts).values if multi else trivial
+            if multi:
+                main, form = shape_dna(spectra, form="pooled", **opts).values, "pooled"
+            elif search is not None:
+                low = lowest_descriptor(spectra, search.chis, **opts)
+                main, form = low.values, low.params.form
+            else:
+                main, form = trivial, "trivial"
         info = problem.info
         notes = []
         if welded is not None and (welded.merged or welded.collapsed):
             notes.append(
                 f"welded: {welded.merged} vertices merged, {welded.collapsed} faces dropped"
             )
-        if capped:
+        if capped and search is not None:
+            notes.append(
+                f"beta {beta} > max_beta {p.max_beta}: 2^{beta} bundles not computed, "
+                f"{form} descriptor from the {len(search.chis)} nontrivial bundles of lowest "
+                f"lambda_0 ({search.evaluations} lambda_0 solves"
+                f"{'' if search.converged else ', search stopped at max_expansions'})"
+            )
+        elif capped:
             notes.append(
                 f"beta {beta} > max_beta {p.max_beta}: 2^{beta} bundles not computed, "
                 "trivial descriptor only"
@@ -178,7 +201,7 @@ def compute_shape(key: str, path: str, params: dict) -> dict:
             "vertices": int(info.vertices),
             "faces": int(info.faces),
             "bundles": len(spectra.bundles),
-            "form": "pooled" if multi else "trivial",
+            "form": form,
             "note": note,
             "descriptor": main,
             "descriptor_trivial": trivial,

@@ -270,8 +270,9 @@ class ShapeIndex:
         if shapes.empty:
             raise IndexStoreError(f"{folder} holds no indexed shapes")
         col = shapes[DESCRIPTOR_COLUMNS[descriptor]]
-        # ranked is stored only where all bundles were computed; beyond max_beta both
-        # multi-bundle columns fall back to the trivial descriptor (see the shapes' note)
+        # ranked is stored only where all bundles were computed; beyond max_beta it falls back
+        # to the trivial descriptor (the main one holds the lowest-M form, or with lowest = 0
+        # the trivial one too; see the shapes' note)
         col = col.where(col.notna(), shapes["descriptor_trivial"])
         _check_shapes(store.table_path("shapes"), shapes, col, params.k)
         if group_by_beta is None:

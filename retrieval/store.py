@@ -58,8 +58,10 @@ SHAPES_SCHEMA = pa.schema(
         ("area", pa.float64()),
         ("vertices", pa.int64()),
         ("faces", pa.int64()),
-        ("bundles", pa.int32()),  # bundles whose spectra were computed
-        ("form", pa.string()),  # form of `descriptor`: "pooled", or "trivial" (β cap, see note)
+        ("bundles", pa.int32()),  # bundles whose full spectra were computed
+        # form of `descriptor`: "pooled"; past the β cap "lowest-M" (the M nontrivial bundles of
+        # lowest λ₀, pooled) or, with lowest = 0, "trivial" (see note)
+        ("form", pa.string()),
         ("note", pa.string()),
         ("descriptor", pa.list_(pa.float64())),
         ("descriptor_trivial", pa.list_(pa.float64())),
@@ -117,8 +119,14 @@ class IndexParams:
     generators : str
         Tree–cotree variant.
     max_beta : int
-        ``multi`` only: shapes with β above it get the trivial descriptor and a note (2^β
-        eigenproblems per shape would be too many).
+        ``multi`` only: shapes with β above it do not get all 2^β bundles (that many
+        eigenproblems per shape would be too many) but the ``lowest`` form, and a note.
+    lowest : int
+        ``multi`` only, past ``max_beta``: the descriptor pools the spectra of the ``lowest``
+        nontrivial bundles of smallest λ₀ (:func:`descriptors.lowest_bundles.lowest_bundles`,
+        O(β² + lowest · β + lowest²) one-eigenpair solves), form ``lowest-M``. 0: the
+        trivial descriptor only, as before this parameter existed (manifests without it read
+        as 0, so older indexes keep their meaning).
     largest_component : bool
         Keep the largest component of multi-component meshes instead of failing.
     weld : float or None
@@ -134,6 +142,7 @@ class IndexParams:
     bc: str = "neumann"
     generators: str = "shortest"
     max_beta: int = 6
+    lowest: int = 8
     largest_component: bool = False
     weld: float | None = None
 
@@ -153,6 +162,8 @@ class IndexParams:
             raise ValueError(f"order must be 1, 2 or 3, got {self.order}")
         if self.max_beta < 0:
             raise ValueError(f"max_beta must be >= 0, got {self.max_beta}")
+        if self.lowest < 0:
+            raise ValueError(f"lowest must be >= 0, got {self.lowest}")
         from descriptors.shape_dna import NORMALIZATIONS
         from descriptors.topology import GENERATOR_METHODS
 
@@ -334,6 +345,9 @@ class IndexStore:
                 f"{self.manifest_path}: damaged manifest, 'params' must be an object, "
                 f"got {params!r:.60}"
             )
+        # written before `lowest` existed: those indexes gave capped shapes the trivial
+        # descriptor, which is lowest = 0 (a default of 8 would mix two kinds of rows)
+        params = {"lowest": 0, **params}
         try:
             return IndexParams.from_dict(params)
         except (TypeError, ValueError) as exc:

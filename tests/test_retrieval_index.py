@@ -13,9 +13,11 @@ import pyarrow.parquet as pq
 import pytest
 
 from bundledna.cli import main
-from experiments.shapes import sphere, torus_of_revolution
+from descriptors.spectra import prepare, solve_bundles
+from experiments.shapes import genus_surface, sphere, torus_of_revolution
 from retrieval.dataset import DatasetError, load_dataset
 from retrieval.indexing import build_index
+from retrieval.search import load_index
 from retrieval.store import IndexLockedError, IndexParams, IndexStore, IndexStoreError
 
 PARAMS = IndexParams(descriptor="multi", k=6)
@@ -233,13 +235,54 @@ def test_cli_exit_status_and_summary(dataset, tmp_path, capsys):
 
 def test_beta_cap_falls_back_to_trivial_with_a_note(dataset, tmp_path):
     out = tmp_path / "idx"
-    build_index(dataset, out, IndexParams(descriptor="multi", k=6, max_beta=1))
+    build_index(dataset, out, IndexParams(descriptor="multi", k=6, max_beta=1, lowest=0))
     shapes = IndexStore(out).read_table("shapes").set_index("id")
     t = shapes.loc["torus/a.obj"]
     assert t["form"] == "trivial" and t["bundles"] == 1 and "max_beta 1" in t["note"]
     np.testing.assert_array_equal(t["descriptor"], t["descriptor_trivial"])
     assert t["descriptor_ranked"] is None
     assert pd.isna(shapes.loc["sphere/a.obj", "note"])
+
+
+def test_beta_cap_uses_the_lowest_bundles(tmp_path):
+    root = tmp_path / "ds" / "genus2"
+    root.mkdir(parents=True)
+    V, F = genus_surface(2, 20)
+    igl.write_triangle_mesh(str(root / "g2.obj"), V, F)
+    out = tmp_path / "idx"
+    params = IndexParams(descriptor="multi", k=6, max_beta=2, lowest=4)
+    build_index(tmp_path / "ds", out, params)
+    row = IndexStore(out).read_table("shapes").iloc[0]
+    assert row["beta"] == 4 and row["form"] == "lowest-4" and row["bundles"] == 5
+    assert "max_beta 2" in row["note"] and "lowest" in row["note"]
+    assert len(row["descriptor"]) == 6 * 5 and row["descriptor_ranked"] is None
+    np.testing.assert_array_equal(row["descriptor"][:6], row["descriptor_trivial"])
+    assert not np.allclose(row["descriptor"][:6], row["descriptor"][6:12])
+    # the nontrivial block is the pooled spectra of the 4 bundles of lowest lambda_0
+    problem = prepare(V, F)
+    spectra = solve_bundles(problem, 6, "all", workers=1)
+    lam0 = sorted((b.eigenvalues[0], b.chi) for b in spectra.bundles if not b.trivial)
+    chis = [c for _, c in lam0[:4]]
+    pooled = np.sort(np.concatenate([spectra.bundle(c).eigenvalues[:6] for c in chis]))
+    np.testing.assert_allclose(row["descriptor"][6:], pooled * problem.info.area, rtol=1e-8)
+    # a query past the cap gets the same kind of descriptor
+    index = load_index(out)
+    table = index.query(root / "g2.obj", top=1)
+    assert table.iloc[0]["distance"] < 1e-5 and bool(table.iloc[0]["same_beta"])
+
+
+def test_manifest_without_lowest_reads_as_the_old_trivial_fallback(dataset, tmp_path):
+    out = tmp_path / "idx"
+    build_index(dataset, out, IndexParams(descriptor="multi", k=6, max_beta=1, lowest=0))
+    store = IndexStore(out)
+    doc = json.loads(store.manifest_path.read_text())
+    del doc["params"]["lowest"]  # as written before the parameter existed
+    store.manifest_path.write_text(json.dumps(doc))
+    assert store.params().lowest == 0
+    # still readable and searchable; rebuilding with the new default is refused, not mixed
+    assert len(load_index(out).query_descriptor(np.ones(6), beta=0, top=2)) == 2
+    with pytest.raises(IndexStoreError, match="lowest"):
+        build_index(dataset, out, IndexParams(descriptor="multi", k=6, max_beta=1))
 
 
 def test_joblib_jobs_equal_serial(dataset, tmp_path):

@@ -43,8 +43,17 @@ def register(sub) -> None:
         "--max-beta",
         type=int,
         default=6,
-        help="multi: shapes with larger beta get the trivial descriptor and a note "
-        "(default 6, i.e. at most 64 bundles per shape)",
+        help="multi: shapes with larger beta do not get all 2^beta bundles but the --lowest "
+        "form and a note (default 6, i.e. at most 64 bundles per shape)",
+    )
+    p.add_argument(
+        "--lowest",
+        type=int,
+        default=8,
+        metavar="M",
+        help="multi, beta > --max-beta: pool the spectra of the M nontrivial bundles of lowest "
+        "lambda_0, found with O(beta^2 + M*beta + M^2) one-eigenpair solves (form "
+        "lowest-M); 0: trivial descriptor only (default 8)",
     )
     p.add_argument(
         "--largest-component",
@@ -100,6 +109,7 @@ def run(args) -> int:
         order=args.order,
         normalization=args.normalization,
         max_beta=args.max_beta,
+        lowest=args.lowest,
         largest_component=args.largest_component,
         weld=args.weld,
     )

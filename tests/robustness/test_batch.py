@@ -170,10 +170,10 @@ def test_one_failure_per_kind_among_good_meshes(bad_dataset, capsys):
         n_bad,
         len(good) + 1 + n_bad,
     )
-    # beta cap: the genus-2 surface (beta 4 > --max-beta 2) is indexed with the trivial
-    # descriptor and a note; the tori (beta 2) got all 4 bundles
+    # beta cap: the genus-2 surface (beta 4 > --max-beta 2) is indexed with the pooled spectra
+    # of its 8 nontrivial bundles of lowest lambda_0 and a note; the tori (beta 2) got all 4
     row = shapes.set_index("id").loc[f"meshes/{CAPPED}"]
-    assert row["beta"] == 4 and row["form"] == "trivial" and row["bundles"] == 1
+    assert row["beta"] == 4 and row["form"] == "lowest-8" and row["bundles"] == 9
     assert "max_beta 2" in row["note"]
     tori = shapes[shapes["id"].str.contains("torus")]
     assert (tori["bundles"] == 4).all() and (tori["form"] == "pooled").all()
