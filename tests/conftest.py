@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 from pathlib import Path
 
 import pytest
@@ -28,3 +29,20 @@ def shared_mesh(name: str) -> Path:
     if not path.is_file():
         pytest.fail(f"real mesh {name} not found in {MESHES} (set BUNDLEDNA_MESHES to override)")
     return path
+
+
+def default_sigint() -> None:
+    """``preexec_fn`` of a child that is to receive Ctrl-C.
+
+    A shell's background job starts with SIGINT ignored, its children inherit that, and Python
+    then installs no KeyboardInterrupt handler: the interrupt tests would test nothing.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+@pytest.fixture
+def sigint_raises():
+    """Ctrl-C raises KeyboardInterrupt in this process for the test, whatever it inherited."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)

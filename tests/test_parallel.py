@@ -15,6 +15,7 @@ from bundledna.cli import main
 from descriptors.spectra import prepare, solve_bundles
 from descriptors.workers import BundleWorkerError, check_workers
 from experiments.shapes import genus_surface
+from tests.conftest import default_sigint
 
 K = 6
 
@@ -131,7 +132,7 @@ def test_killed_worker_is_a_clear_error_not_a_hang(genus2, monkeypatch):
 
 
 @pytest.mark.timeout(60)
-def test_ctrl_c_while_the_pool_starts_leaves_no_worker(genus2, monkeypatch):
+def test_ctrl_c_while_the_pool_starts_leaves_no_worker(genus2, monkeypatch, sigint_raises):
     # a Ctrl-C between the fork of the workers and the start of the pool's manager thread left
     # workers that nobody stopped, and the exit waited for them forever (found by the SIGINT
     # test of ``index``): it is held back until the pool is complete, then the workers stop
@@ -220,7 +221,9 @@ def test_ctrl_c_stops_the_workers_quietly(tmp_path):
     cmd = [sys.executable, "-m", "bundledna.cli", "spectrum", str(mesh), "--k", "30"]
     cmd += ["--jobs", "2", "--json", str(tmp_path / "out.json")]
     # a session of its own: Ctrl-C in a terminal signals the whole process group
-    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    proc = subprocess.Popen(
+        cmd, stderr=subprocess.PIPE, text=True, start_new_session=True, preexec_fn=default_sigint
+    )
     lines = []
     for line in proc.stderr:  # wait until the workers are solving
         lines.append(line)

@@ -24,6 +24,7 @@ from experiments.shapes import genus_surface, sphere, torus_of_revolution
 from retrieval.indexing import build_index, compute_shape
 from retrieval.search import ShapeIndex
 from retrieval.store import IndexLock, IndexParams, IndexStore
+from tests.conftest import default_sigint
 
 REPO = Path(__file__).resolve().parents[2]
 PARAMS = IndexParams(descriptor="multi", k=6, max_beta=2)
@@ -287,6 +288,7 @@ def _cli_index(ds: Path, out: Path, *extra: str) -> subprocess.Popen:
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=default_sigint,
     )
 
 
