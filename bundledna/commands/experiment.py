@@ -2,9 +2,10 @@
 
 NAME is one of ``deformation`` (seed §4.1.3, Fig. 6), ``holonomy-sweep`` (the deformation SNR
 of flat U(1) bundles as the holonomy phase around the thickened tube runs over [0, ½]),
-``figures`` (Figs. 5, 7, 8, 9 and the validation table), ``retrieval`` (the retrieval study)
-and ``dataset`` (write the generated labelled dataset only). Progress goes to stderr; every
-number is written next to its figure.
+``fisher`` (a Fisher-weighted combination of all bundles' eigenvalues, scored on held-out noise
+draws and remeshings), ``figures`` (Figs. 5, 7, 8, 9 and the validation table), ``retrieval``
+(the retrieval study) and ``dataset`` (write the generated labelled dataset only). Progress goes
+to stderr; every number is written next to its figure.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-NAMES = ("deformation", "holonomy-sweep", "figures", "retrieval", "dataset")
+NAMES = ("deformation", "holonomy-sweep", "fisher", "figures", "retrieval", "dataset")
 
 
 def register(sub) -> None:
@@ -22,9 +23,10 @@ def register(sub) -> None:
         description="Run an experiment and write its figures (PNG) and raw numbers (CSV/JSON) "
         "to --out. deformation: spectral curves and sensitivity of every bundle while one handle "
         "thickens; holonomy-sweep: the same SNR for flat U(1) bundles whose holonomy around the "
-        "thickened tube runs over [0, 1/2]; figures: the paper's figures and the validation "
-        "table; retrieval: baseline vs trivial vs multi-bundle Shape-DNA on a generated dataset; "
-        "dataset: write the dataset.",
+        "thickened tube runs over [0, 1/2]; fisher: the SNR of a Fisher-weighted combination of "
+        "all bundles' eigenvalues on held-out draws; figures: the paper's figures and the "
+        "validation table; retrieval: baseline vs trivial vs multi-bundle Shape-DNA on a generated "
+        "dataset; dataset: write the dataset.",
     )
     p.add_argument("name", choices=NAMES, help="which experiment")
     p.add_argument("--out", required=True, help="output folder")
@@ -32,7 +34,8 @@ def register(sub) -> None:
         "--frames",
         type=int,
         default=None,
-        help="deformation, holonomy-sweep: frames (default 30; holonomy-sweep --quick: 4)",
+        help="deformation, holonomy-sweep, fisher: frames (default 30; holonomy-sweep --quick: "
+        "4; fisher --quick: 6)",
     )
     p.add_argument(
         "--quick",
@@ -69,6 +72,10 @@ def run(args) -> int:
         from experiments.holonomy_sweep import main
 
         main(out, frames=args.frames, quick=args.quick, kitten=not args.no_shared)
+    elif args.name == "fisher":
+        from experiments.fisher_snr import main
+
+        main(out, quick=args.quick, kitten=not args.no_shared, frames=args.frames)
     elif args.name == "figures":
         from experiments.figures import main
 
