@@ -357,6 +357,86 @@ def _solve(V, F, k):
     return problem, solve_bundles(problem, k + 1)
 
 
+@dataclass(frozen=True)
+class CaseSpectra:
+    """Labelled spectra of a case's frames and of the perturbed copies of its frame 1.
+
+    Every spectrum is a dict ``{chi: area-normalized eigenvalues}`` with the labels of frame 1
+    (see :func:`labelled_spectra`).
+    """
+
+    p1: BundleProblem = field(repr=False)
+    s1: Spectra = field(repr=False)
+    chis: tuple[str, ...]
+    frames: list = field(repr=False)
+    noise: list = field(repr=False)
+    remeshes: list = field(repr=False)  # the remeshings whose labels matched one-to-one
+    remeshes_total: int
+
+
+def case_spectra(
+    case: Case,
+    n_frames: int = 30,
+    k: int = 30,
+    n_noise: int = 20,
+    n_remesh: int = 10,
+    noise_sigma: float = 0.1,
+    seed: int = 0,
+    progress=None,
+) -> CaseSpectra:
+    """Spectra of every bundle on the thickening frames, on noise draws and on remeshings.
+
+    Noise draw j uses seed ``seed + 1000 + j``, remeshing j seed ``seed + 2000 + j``; the
+    generator loops of frame 1 are transferred onto each remeshing. A remeshing that fails or
+    whose labels do not match one-to-one is logged and left out.
+
+    Raises
+    ------
+    RuntimeError
+        If the tube loop is null-homologous, or a frame's labels cannot be matched.
+    """
+    from experiments.shapes import add_noise, remesh
+
+    say = progress or (lambda msg: None)
+    frames = thickening_frames(case.V, case.F, case.center, case.radius, case.amount, n_frames)
+    p1, s1 = _solve(frames[0], case.F, k)
+    ref_loops = [g.vertices for g in p1.generators.generators]
+    ref_sig = {holonomies(p1, b.transition, ref_loops): b.chi for b in s1.bundles}
+    if all(holonomies(p1, b.transition, [case.tube_loop])[0] == 1 for b in s1.bundles):
+        raise RuntimeError(f"{case.name}: the tube loop is null-homologous (no bundle flips on it)")
+    specs = [labelled_spectra(p1, s1, ref_loops, ref_sig)]
+    for t in range(1, n_frames):
+        p, s = _solve(frames[t], case.F, k)
+        lab = labelled_spectra(p, s, ref_loops, ref_sig)
+        if not lab:
+            raise RuntimeError(f"{case.name} frame {t + 1}: labels could not be matched")
+        specs.append(lab)
+        say(f"{case.name}: frame {t + 1}/{n_frames}")
+    noise = []
+    for j in range(n_noise):
+        Vn = add_noise(frames[0], case.F, noise_sigma, seed=seed + 1000 + j)
+        p, s = _solve(Vn, case.F, k)
+        noise.append(labelled_spectra(p, s, ref_loops, ref_sig))
+        say(f"{case.name}: noise draw {j + 1}/{n_noise}")
+    remeshes = []
+    for j in range(n_remesh):
+        try:
+            Vr, Fr = remesh(frames[0], case.F, seed=seed + 2000 + j)
+            p, s = _solve(Vr, Fr, k)
+            loops = [transfer_loop(p1.V, lp, p.V, p.F) for lp in ref_loops]
+            lab = labelled_spectra(p, s, loops, ref_sig)
+        except (ValueError, RuntimeError) as exc:
+            log.warning("%s remesh %d failed: %s", case.name, j, exc)
+            lab = {}
+        if lab:
+            remeshes.append(lab)
+        else:
+            log.warning("%s remesh %d: labels not matched one-to-one; left out", case.name, j)
+        say(f"{case.name}: remeshing {j + 1}/{n_remesh}")
+    chis = tuple(b.chi for b in s1.bundles)
+    return CaseSpectra(p1, s1, chis, specs, noise, remeshes, n_remesh)
+
+
 def run_case(
     case: Case,
     n_frames: int = 30,
@@ -389,49 +469,12 @@ def run_case(
     -------
     DeformationResult
     """
-    from experiments.shapes import add_noise, remesh
-
     t0 = time.perf_counter()
-    say = progress or (lambda msg: None)
-    frames = thickening_frames(case.V, case.F, case.center, case.radius, case.amount, n_frames)
-    p1, s1 = _solve(frames[0], case.F, k)
-    ref_loops = [g.vertices for g in p1.generators.generators]
-    ref_sig = {holonomies(p1, b.transition, ref_loops): b.chi for b in s1.bundles}
-    chis = tuple(b.chi for b in s1.bundles)
+    data = case_spectra(case, n_frames, k, n_noise, n_remesh, noise_sigma, seed, progress)
+    p1, s1, chis = data.p1, data.s1, data.chis
     hol_tube = {b.chi: holonomies(p1, b.transition, [case.tube_loop])[0] for b in s1.bundles}
     hol_along = {b.chi: holonomies(p1, b.transition, [case.along_loop])[0] for b in s1.bundles}
-    if all(h == 1 for h in hol_tube.values()):
-        raise RuntimeError(f"{case.name}: the tube loop is null-homologous (no bundle flips on it)")
-    specs = [labelled_spectra(p1, s1, ref_loops, ref_sig)]
-    for t in range(1, n_frames):
-        p, s = _solve(frames[t], case.F, k)
-        lab = labelled_spectra(p, s, ref_loops, ref_sig)
-        if not lab:
-            raise RuntimeError(f"{case.name} frame {t + 1}: labels could not be matched")
-        specs.append(lab)
-        say(f"{case.name}: frame {t + 1}/{n_frames}")
-    noise = []
-    for j in range(n_noise):
-        Vn = add_noise(frames[0], case.F, noise_sigma, seed=seed + 1000 + j)
-        p, s = _solve(Vn, case.F, k)
-        noise.append(labelled_spectra(p, s, ref_loops, ref_sig))
-        say(f"{case.name}: noise draw {j + 1}/{n_noise}")
-    remeshes, total = [], 0
-    for j in range(n_remesh):
-        total += 1
-        try:
-            Vr, Fr = remesh(frames[0], case.F, seed=seed + 2000 + j)
-            p, s = _solve(Vr, Fr, k)
-            loops = [transfer_loop(p1.V, lp, p.V, p.F) for lp in ref_loops]
-            lab = labelled_spectra(p, s, loops, ref_sig)
-        except (ValueError, RuntimeError) as exc:
-            log.warning("%s remesh %d failed: %s", case.name, j, exc)
-            lab = {}
-        if lab:
-            remeshes.append(lab)
-        else:
-            log.warning("%s remesh %d: labels not matched one-to-one; left out", case.name, j)
-        say(f"{case.name}: remeshing {j + 1}/{n_remesh}")
+    specs, noise, remeshes, total = data.frames, data.noise, data.remeshes, data.remeshes_total
 
     names = list(chis) + ["pooled"]
     kgrid = [kk for kk in K_GRID if kk <= k] or [k]

@@ -45,13 +45,9 @@ from experiments.deformation import (
     Case,
     _descriptors,
     _dist,
-    _solve,
+    case_spectra,
     genus_case,
-    holonomies,
     kitten_case,
-    labelled_spectra,
-    thickening_frames,
-    transfer_loop,
 )
 
 TRANSFORMS = ("linear", "log")
@@ -96,8 +92,8 @@ def collect(
 ) -> CaseData:
     """Spectra of the thickening frames and of noise draws and remeshings of frame 1.
 
-    Mirrors :func:`experiments.deformation.run_case` (same seeds, same labelling by holonomy),
-    which does not return the per-draw spectra.
+    The spectra of :func:`experiments.deformation.case_spectra` (the deformation experiment's
+    seeds and labelling by holonomy), with the noise draws and matched remeshings pooled.
 
     Parameters
     ----------
@@ -116,46 +112,12 @@ def collect(
     -------
     CaseData
     """
-    from experiments.shapes import add_noise, remesh
-
-    say = progress or (lambda msg: None)
-    frames = thickening_frames(case.V, case.F, case.center, case.radius, case.amount, n_frames)
-    p1, s1 = _solve(frames[0], case.F, k)
-    ref_loops = [g.vertices for g in p1.generators.generators]
-    ref_sig = {holonomies(p1, b.transition, ref_loops): b.chi for b in s1.bundles}
-    chis = tuple(b.chi for b in s1.bundles)
-    trivial = next(b.chi for b in s1.bundles if b.trivial)
-    specs = [labelled_spectra(p1, s1, ref_loops, ref_sig)]
-    for t in range(1, n_frames):
-        p, s = _solve(frames[t], case.F, k)
-        lab = labelled_spectra(p, s, ref_loops, ref_sig)
-        if not lab:
-            raise RuntimeError(f"{case.name} frame {t + 1}: labels could not be matched")
-        specs.append(lab)
-    say(f"fisher {case.name}: {n_frames} frames solved")
-    draws, kinds = [], []
-    for j in range(n_noise):
-        Vn = add_noise(frames[0], case.F, noise_sigma, seed=seed + 1000 + j)
-        p, s = _solve(Vn, case.F, k)
-        lab = labelled_spectra(p, s, ref_loops, ref_sig)
-        if lab:
-            draws.append(lab)
-            kinds.append("noise")
-    say(f"fisher {case.name}: {n_noise} noise draws solved")
-    for j in range(n_remesh):
-        try:
-            Vr, Fr = remesh(frames[0], case.F, seed=seed + 2000 + j)
-            p, s = _solve(Vr, Fr, k)
-            loops = [transfer_loop(p1.V, lp, p.V, p.F) for lp in ref_loops]
-            lab = labelled_spectra(p, s, loops, ref_sig)
-        except (ValueError, RuntimeError):
-            lab = {}
-        # an unmatched remeshing has no per-bundle labels: left out, as in run_case
-        if lab:
-            draws.append(lab)
-            kinds.append("remesh")
-    say(f"fisher {case.name}: {kinds.count('remesh')}/{n_remesh} remeshings matched")
-    return CaseData(case.name, chis, trivial, specs, draws, tuple(kinds), n_remesh)
+    data = case_spectra(case, n_frames, k, n_noise, n_remesh, noise_sigma, seed, progress)
+    trivial = next(b.chi for b in data.s1.bundles if b.trivial)
+    noise = [lab for lab in data.noise if lab]
+    draws = noise + data.remeshes
+    kinds = ["noise"] * len(noise) + ["remesh"] * len(data.remeshes)
+    return CaseData(case.name, data.chis, trivial, data.frames, draws, tuple(kinds), n_remesh)
 
 
 def features(spec: dict, chis, k: int, transform: str) -> np.ndarray:
