@@ -46,7 +46,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .shape_dna import DescriptorParams, ShapeDNA, _normalize, _reweight, shape_dna
+from .shape_dna import DescriptorParams, ShapeDNA, shape_dna
 from .spectra import BundleProblem, Spectra, generator_signs, solve_bundle
 
 
@@ -305,23 +305,6 @@ def lowest_descriptor(
     ShapeDNA
         ``k · (1 + len(chis))`` values; ``params.form`` is ``"lowest-M"``, M = ``len(chis)``.
     """
-    trivial = shape_dna(spectra, k, "trivial", normalization, reweight=False)
-    have = {b.chi: b.eigenvalues for b in spectra.bundles}
-    area = spectra.problem.info.area
-    blocks = [trivial.values]
-    pooled = []
-    for chi in chis:
-        lam = have.get(chi)
-        if lam is None:
-            raise ValueError(f"the spectra do not include bundle {chi}")
-        if len(lam) < k:
-            raise ValueError(
-                f"bundle {chi}: {len(lam)} eigenvalues computed, the descriptor needs {k}"
-            )
-        pooled.append(_normalize(lam[:k], area, normalization))
-    if pooled:
-        blocks.append(np.sort(np.concatenate(pooled)))
-    if reweight:
-        blocks = [_reweight(b) for b in blocks]
-    params = DescriptorParams(**{**trivial.params.as_dict(), "form": f"lowest-{len(chis)}"})
-    return ShapeDNA(params, np.concatenate(blocks))
+    d = shape_dna(spectra, k, "pooled", normalization, reweight, bundles=list(chis))
+    params = DescriptorParams(**{**d.params.as_dict(), "form": f"lowest-{len(chis)}"})
+    return ShapeDNA(params, d.values)

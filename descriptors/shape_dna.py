@@ -25,6 +25,7 @@ every multi-bundle form and are never compared (also a mismatch).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -99,6 +100,7 @@ def shape_dna(
     form: str = "trivial",
     normalization: str = "area",
     reweight: bool = False,
+    bundles: Sequence[str] | None = None,
 ) -> ShapeDNA:
     """Shape-DNA descriptor of one shape from its bundle spectra.
 
@@ -114,6 +116,9 @@ def shape_dna(
     normalization : {"area", "weyl", "none"}
     reweight : bool
         Divide value i of each block by i.
+    bundles : sequence of str, optional
+        The nontrivial bundles of the multi-bundle forms (default: all 2^β − 1), e.g. the
+        lowest ones of :func:`descriptors.lowest_bundles.lowest_bundles` when 2^β is too many.
 
     Returns
     -------
@@ -149,13 +154,20 @@ def shape_dna(
 
     blocks = [block(trivial_chi, drop)]
     if form != "trivial":
-        chis = all_chis(beta)
-        missing = [c for c in chis if c not in have]
-        if missing:
-            raise ValueError(
-                f"form {form!r} needs all {len(chis)} bundles; missing {', '.join(missing[:4])}"
-            )
-        nontrivial = [block(c, 0) for c in chis[1:]]
+        if bundles is None:
+            chis = all_chis(beta)[1:]
+            missing = [c for c in chis if c not in have]
+            if missing:
+                raise ValueError(
+                    f"form {form!r} needs all {len(chis) + 1} bundles; missing "
+                    f"{', '.join(missing[:4])}"
+                )
+        else:
+            chis = list(bundles)
+            missing = [c for c in chis if c not in have]
+            if missing:
+                raise ValueError(f"the spectra do not include bundle {missing[0]}")
+        nontrivial = [block(c, 0) for c in chis]
         if form == "labelled":
             blocks += nontrivial
         elif form == "pooled":
