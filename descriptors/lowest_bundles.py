@@ -46,8 +46,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .nodal import independent_subset
 from .shape_dna import DescriptorParams, ShapeDNA, shape_dna
 from .spectra import BundleProblem, Spectra, generator_signs, solve_bundle
+from .topology import parse_chi
 
 
 @dataclass(frozen=True)
@@ -110,20 +112,8 @@ def evaluation_bound(
 
 def _greedy_basis(chis: list[str], beta: int) -> list[str]:
     """The first ``beta`` linearly independent χ of ``chis`` (Gaussian elimination over Z₂)."""
-    pivots: dict[int, int] = {}  # leading bit -> reduced row
-    basis = []
-    for chi in chis:
-        v = int(chi[::-1], 2)
-        while v:
-            top = v.bit_length() - 1
-            if top not in pivots:
-                pivots[top] = v
-                basis.append(chi)
-                break
-            v ^= pivots[top]
-        if len(basis) == beta:
-            break
-    return basis
+    kept = independent_subset([parse_chi(c, beta) for c in chis], range(len(chis)))
+    return [chis[i] for i in kept[:beta]]
 
 
 def search_lowest(
