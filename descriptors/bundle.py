@@ -31,13 +31,16 @@ def _corner_pairs(F: np.ndarray, topo: EdgeTopology, edges: np.ndarray):
     return out
 
 
-def vertex_signs(F: np.ndarray, topo: EdgeTopology, S: np.ndarray) -> np.ndarray:
+def vertex_signs(
+    F: np.ndarray, topo: EdgeTopology, S: np.ndarray, only_near_s: bool = False
+) -> np.ndarray:
     """Gauge signs σ(f, i) of the vertex nodes for transition set ``S``.
 
     Works on a double cover of the corners: the corners of one vertex are joined across each
     interior edge of its fan, on the same sheet when the edge is not in S and across sheets when
     it is. Around an interior vertex S has even degree, so the two sheets stay apart; the sign of
-    a corner says on which sheet it lies relative to its fan's reference.
+    a corner says on which sheet it lies relative to its fan's reference, the fan's corner of
+    lowest index, which is +1 (so a fan that S does not touch is +1 throughout).
 
     Parameters
     ----------
@@ -45,6 +48,9 @@ def vertex_signs(F: np.ndarray, topo: EdgeTopology, S: np.ndarray) -> np.ndarray
     topo : EdgeTopology
     S : (ne,) bool array
         Transition set.
+    only_near_s : bool
+        Join only across the edges at the vertices of S: the signs are the same, since every
+        other fan is +1 throughout, and a short S costs a few fans instead of the whole mesh.
 
     Returns
     -------
@@ -52,7 +58,12 @@ def vertex_signs(F: np.ndarray, topo: EdgeTopology, S: np.ndarray) -> np.ndarray
     """
     m = len(F)
     n = 3 * m
-    interior = np.flatnonzero(topo.interior)
+    inner = topo.interior
+    if only_near_s:
+        at_s = np.zeros(int(F.max()) + 1, dtype=bool)
+        at_s[topo.edges[S].ravel()] = True
+        inner = inner & at_s[topo.edges].any(axis=1)
+    interior = np.flatnonzero(inner)
     flip = S[interior]
     rows, cols = [], []
     for c0, c1 in _corner_pairs(F, topo, interior):

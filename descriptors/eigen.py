@@ -34,7 +34,14 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from .lanczos import DEFAULT_BLOCK, KrylovError, block_krylov_schur, column_dots, conj_t
+from .lanczos import (
+    DEFAULT_BLOCK,
+    KrylovError,
+    block_krylov_schur,
+    column_dots,
+    conj_t,
+    herm_dot,
+)
 
 log = logging.getLogger(__name__)
 
@@ -104,6 +111,50 @@ def real_embedding(H: sp.spmatrix) -> sp.csc_matrix:
     Hr.eliminate_zeros()
     Hi.eliminate_zeros()
     return sp.bmat([[Hr, -Hi], [Hi, Hr]], format="csc")
+
+
+class MostlyReal:
+    """A complex sparse matrix applied as its real entries plus the few complex ones.
+
+    A flat U(1) bundle's matrices are real except across the generators' transition sets
+    (360 of 141k entries on a 20k-vertex torus). The real entries act on the real view of a
+    complex block as a real CSR product on twice the columns, which moves half the bytes of
+    a complex product; the complex rest is a product with a few hundred entries.
+
+    Parameters
+    ----------
+    M : sparse (n, n) complex
+    """
+
+    def __init__(self, M: sp.spmatrix):
+        M = M.tocsr()
+        cplx = M.data.imag != 0
+        # explicit index copies: eliminate_zeros works in place on shared arrays
+        self.real = sp.csr_matrix(
+            (np.where(cplx, 0.0, M.data.real), M.indices.copy(), M.indptr.copy()), shape=M.shape
+        )
+        self.rest = sp.csr_matrix(
+            (np.where(cplx, M.data, 0.0), M.indices.copy(), M.indptr.copy()), shape=M.shape
+        )
+        self.real.eliminate_zeros()
+        self.rest.eliminate_zeros()
+        self.shape = M.shape
+        self.dtype = np.dtype(np.complex128)
+
+    @staticmethod
+    def worth_it(M: sp.spmatrix) -> bool:
+        """Whether at most a tenth of the entries of a complex matrix are not real."""
+        data = M.data
+        return np.iscomplexobj(data) and np.count_nonzero(data.imag) <= 0.1 * max(data.size, 1)
+
+    def __matmul__(self, X: np.ndarray) -> np.ndarray:
+        X = np.ascontiguousarray(X, dtype=np.complex128)
+        n = X.shape[0]
+        Xv = X.view(np.float64).reshape(n, -1)  # columns re, im, re, im, ...
+        out = np.ascontiguousarray(self.real @ Xv).view(np.complex128).reshape(X.shape)
+        if self.rest.nnz:
+            out += self.rest @ X
+        return out
 
 
 class _Factor:
@@ -316,6 +367,8 @@ def _eigensolve_sparse(
             X0 = np.asarray(v0).reshape(n, 1)
         Bcsr = B.tocsr()  # the block products run row-wise over several vectors
         locked = None if exact is None else _exact_pairs(A, Bcsr, exact, shift)
+        if MostlyReal.worth_it(Bcsr):
+            Bcsr = MostlyReal(Bcsr)
         try:
             while True:
                 attempts += 1
@@ -339,7 +392,8 @@ def _eigensolve_sparse(
                     break
                 log.info("a cluster fills a block of %d: again with %d", block, 2 * block)
                 block *= 2
-            lam, X, res = _polish(A, Bcsr, lam, X, shift, fac)
+            Aop = MostlyReal(A) if MostlyReal.worth_it(A) else A
+            lam, X, res = _polish(Aop, Bcsr, lam, X, shift, fac)
             return _result(lam, X, res, shift, fac, attempts, "block", t_start)
         except KrylovError as exc:
             if method == "block":
@@ -401,16 +455,16 @@ def _polish(A, B, lam, X, shift, fac):
         return lam, X, res
     Y = fac.solve(np.ascontiguousarray(BX[:, bad]))
     for _ in range(2):  # B-orthogonal to the pairs that stay (no copy of them)
-        c = conj_t(BX) @ Y
+        c = herm_dot(BX, Y)
         c[bad] = 0.0
         Y -= X @ c
     BY = B @ Y
-    M = conj_t(Y) @ BY
+    M = herm_dot(Y, BY)
     L = np.linalg.cholesky(0.5 * (M + conj_t(M)))
     Li = conj_t(sla.solve_triangular(L, np.eye(L.shape[0]), lower=True))
     Y, BY = Y @ Li, BY @ Li
     AY = A @ Y
-    H = conj_t(Y) @ AY
+    H = herm_dot(Y, AY)
     mu, U = np.linalg.eigh(0.5 * (H + conj_t(H)))
     X[:, bad], lam = Y @ U, lam.copy()
     lam[bad] = mu

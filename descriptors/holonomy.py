@@ -151,7 +151,7 @@ def holonomy_structure(F: np.ndarray, topo: EdgeTopology, generators) -> Holonom
         crossings[e, i] = c
         S = np.zeros(ne, dtype=bool)
         S[e] = True
-        sigma = vertex_signs(F, topo, S)
+        sigma = vertex_signs(F, topo, S, only_near_s=True)
         # the side of each fan with sign -1 is reached from the +1 side across one crossing
         # of the generator: its exponent is that crossing's sign seen from the +1 side
         vs, nvs = [], []

@@ -77,10 +77,37 @@ def _inner(Q: np.ndarray, W: np.ndarray) -> np.ndarray:
     return conj_t(conj_t(W) @ Q)
 
 
+def _real_view(X: np.ndarray) -> np.ndarray | None:
+    """A C-ordered complex (n, b) block as (n, 2b) reals (columns re, im, re, ...), no copy."""
+    if X.ndim == 2 and X.dtype == np.complex128 and X.flags.c_contiguous:
+        return X.view(np.float64)
+    return None
+
+
+def herm_dot(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """``Xᴴ Y`` for two blocks of a few columns.
+
+    Two C-ordered complex blocks go through one real GEMM on their real views, which needs
+    no conjugated copy of ``X`` (0.14 vs 0.19 ms at n = 20k, b = 4, measured).
+    """
+    Xv, Yv = _real_view(X), _real_view(Y)
+    if Xv is None or Yv is None:
+        return conj_t(X) @ Y
+    P = (Xv.T @ Yv).reshape(X.shape[1], 2, Y.shape[1], 2)
+    M = np.empty((X.shape[1], Y.shape[1]), dtype=np.complex128)
+    M.real = P[:, 0, :, 0] + P[:, 1, :, 1]
+    M.imag = P[:, 0, :, 1] - P[:, 1, :, 0]
+    return M
+
+
 def column_dots(W: np.ndarray, V: np.ndarray) -> np.ndarray:
     """``Re(wᴴ v)`` for each pair of columns of ``W`` and ``V`` (squared norms for W = V)."""
     if np.iscomplexobj(W) or np.iscomplexobj(V):
-        # on the real and imaginary views: no conjugated copy of W
+        Wv, Vv = _real_view(W), _real_view(V)
+        if Wv is not None and Vv is not None:
+            # Re(wᴴ v) sums the products of the real and of the imaginary parts: adjacent
+            # columns of the real views (2x faster than the strided .real and .imag)
+            return np.einsum("ij,ij->j", Wv, Vv).reshape(-1, 2).sum(axis=1)
         W, V = np.asarray(W, dtype=np.complex128), np.asarray(V, dtype=np.complex128)
         return np.einsum("ij,ij->j", W.real, V.real) + np.einsum("ij,ij->j", W.imag, V.imag)
     return np.einsum("ij,ij->j", W, V)
@@ -103,7 +130,7 @@ def _chol_qr(
     rows in ``R``.
     """
     b = W.shape[1]
-    M = conj_t(W) @ BW
+    M = herm_dot(W, BW)
     d = np.sqrt(np.maximum(np.diag(M).real, 0.0))
     dinv = np.divide(1.0, d, out=np.zeros_like(d), where=d > 0)
     Ms = dinv[:, None] * (0.5 * (M + conj_t(M))) * dinv[None, :]
@@ -122,7 +149,7 @@ def _chol_qr(
         # Wn F-ordered (it goes into the basis' columns), BWn C-ordered (the next solve's
         # right-hand side)
         Wn, BWn, R = (Li.T @ W.T).T, BW @ Li, conj_t(L) * d[None, :]
-        if np.abs(conj_t(Wn) @ BWn - np.eye(b)).max() > 1e-12:  # ill-conditioned block: once more
+        if np.abs(herm_dot(Wn, BWn) - np.eye(b)).max() > 1e-12:  # ill-conditioned block: once more
             Wn, BWn, R2 = _chol_qr(Wn, B @ Wn, B, Q, rng)
             R = R2 @ R
         return Wn, BWn, R
@@ -254,7 +281,7 @@ def block_krylov_schur(
         # Structural coefficients, known from G by the B-symmetry of T.
         if ndone > loc0:
             _subtract(W, Q[:, loc0:ndone], conj_t(G[ndone:nq, loc0:ndone]))
-        alpha = conj_t(BQp) @ W
+        alpha = herm_dot(BQp, W)
         alpha = 0.5 * (alpha + conj_t(alpha))
         W -= Q[:, ndone:nq] @ alpha
         G[loc0:ndone, ndone:nq] = conj_t(G[ndone:nq, loc0:ndone])

@@ -272,3 +272,31 @@ def test_complex_stiffness_with_real_mass(hermitian):
     lam = sla.eigh(A.toarray(), Bd.toarray(), subset_by_index=[0, K - 1], eigvals_only=True)
     r = eigensolve(A, Bd, K, sig)
     assert r.method == "block" and rel(lam, r.eigenvalues) < 1e-10
+
+
+def test_mostly_real_products_equal_the_complex_ones(hermitian):
+    # the real entries act on the real view, the few complex ones separately
+    A, B, _, _ = hermitian
+    assert eigen.MostlyReal.worth_it(B) and not eigen.MostlyReal.worth_it(B.real)
+    op = eigen.MostlyReal(B)
+    assert 0 < op.rest.nnz < 0.1 * B.nnz and op.real.nnz + op.rest.nnz == B.nnz
+    rng = np.random.default_rng(1)
+    n = B.shape[0]
+    Z = rng.standard_normal((n, 5)) + 1j * rng.standard_normal((n, 5))
+    for X in (Z, np.asfortranarray(Z), Z[:, 2], Z.real, Z[:, ::2]):
+        ref = B @ X
+        got = op @ X
+        assert got.shape == ref.shape and np.iscomplexobj(got)
+        assert np.abs(got - ref).max() < 1e-15 * np.abs(ref).max()
+
+
+def test_herm_dot_equals_the_conjugate_transpose_product():
+    rng = np.random.default_rng(2)
+    Z = rng.standard_normal((50, 6)) + 1j * rng.standard_normal((50, 6))
+    Y = rng.standard_normal((50, 3)) + 1j * rng.standard_normal((50, 3))
+    for X in (Z, np.asfortranarray(Z), Z.real):
+        ref = X.conj().T @ Y
+        assert np.abs(lanczos.herm_dot(X, Y) - ref).max() < 1e-13
+    assert np.allclose(
+        lanczos.column_dots(Z[:, :3], Y), np.einsum("ij,ij->j", Z[:, :3].conj(), Y).real
+    )

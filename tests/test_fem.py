@@ -89,3 +89,15 @@ def test_signed_assembly_equals_facewise_signed_sum(order):
     assert np.array_equal(sig[:, :3], vertex_signs(F, topo, S))
     # a nontrivial bundle really changes the matrix
     assert rel(A, d.matrices()[0]) > 0.1
+
+
+@pytest.mark.parametrize("chi", ["10", "01", "11"])
+def test_vertex_signs_near_the_transition_set_equal_the_whole_mesh(chi):
+    """Joining corners only across the edges at S's vertices gives the same gauge."""
+    V, F = torus_of_revolution(1.0, 0.4, 24, 10)
+    L = edge_lengths(V, F)
+    topo = edge_topology(F)
+    S = transition_set(tree_cotree(F, L, topo), chi)
+    sig = vertex_signs(F, topo, S)
+    assert (sig < 0).any()
+    assert np.array_equal(vertex_signs(F, topo, S, only_near_s=True), sig)

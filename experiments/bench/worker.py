@@ -58,6 +58,9 @@ def run_lapy(task) -> dict:
 def run_bundledna(task) -> dict:
     from descriptors.spectra import prepare, solve_bundles
     from descriptors.topology import TopologyError
+    from descriptors.workers import retain_freed_memory
+
+    retain_freed_memory()  # as the command line does
 
     t_read = None
     if task.get("read"):
@@ -78,6 +81,12 @@ def run_bundledna(task) -> dict:
         # the same spectra (they only change the representatives of the classes)
         gen = "bfs"
         problem = prepare(V, F, task.get("order", 1), lengths=L, generators=gen)
+    if task.get("holonomy") is not None:
+        from descriptors.holonomy import problem_structure
+
+        # the oriented crossings of the generators, shared by every phase of the mesh as the
+        # real bundles' transition sets are: per mesh, with the rest of the preparation
+        problem_structure(problem)
     t1 = time.perf_counter()
     opts = {
         k: task[k]
