@@ -34,6 +34,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
+from . import cholmod
+from .cholmod import Analyses
 from .lanczos import (
     DEFAULT_BLOCK,
     KrylovError,
@@ -164,26 +166,31 @@ class _Factor:
     and returns complex arrays.
     """
 
-    def __init__(self, C: sp.csc_matrix, kind: str):
+    def __init__(self, C: sp.csc_matrix, kind: str, analyses: Analyses | None = None):
         t0 = time.perf_counter()
         self.n = C.shape[0]
         self.solves = 0
         self.seconds = 0.0  # time spent in solves
         self.kind = kind
         self.complex = np.iscomplexobj(C)
+        self._chol = None
         if self.complex:
             C = real_embedding(C)
         if kind == "cholmod":
-            from cholespy import CholeskySolverD, MatrixType
+            if cholmod.load() is not None:
+                analysis = analyses.of(C) if analyses is not None else None
+                self._chol = cholmod.Factor(C, analysis)
+            else:
+                from cholespy import CholeskySolverD, MatrixType
 
-            C = sp.tril(C, format="csc")  # cholespy reads the lower triangle only
-            self._chol = CholeskySolverD(
-                C.shape[0],
-                C.indptr.astype(np.int32),
-                C.indices.astype(np.int32),
-                np.ascontiguousarray(C.data, dtype=np.float64),
-                MatrixType.CSC,
-            )
+                C = sp.tril(C, format="csc")  # cholespy reads the lower triangle only
+                self._cholespy = CholeskySolverD(
+                    C.shape[0],
+                    C.indptr.astype(np.int32),
+                    C.indices.astype(np.int32),
+                    np.ascontiguousarray(C.data, dtype=np.float64),
+                    MatrixType.CSC,
+                )
         else:
             self._lu = spla.splu(
                 C.tocsc(),
@@ -198,10 +205,12 @@ class _Factor:
         self.solves += 1 if b.ndim == 1 else b.shape[1]
         if self.complex:
             b = np.concatenate([b.real, b.imag])
-        if self.kind == "cholmod":
+        if self._chol is not None:
+            x = self._chol.solve(b)
+        elif self.kind == "cholmod":
             b = np.ascontiguousarray(b, dtype=np.float64)
             x = np.zeros_like(b)
-            self._chol.solve(b, x)
+            self._cholespy.solve(b, x)
         else:
             x = self._lu.solve(b)
         if self.complex:
@@ -212,10 +221,10 @@ class _Factor:
         return x
 
 
-def _factor(C: sp.csc_matrix, factorization: str) -> _Factor:
+def _factor(C: sp.csc_matrix, factorization: str, analyses: Analyses | None = None) -> _Factor:
     if factorization in ("auto", "cholmod"):
         try:
-            return _Factor(C, "cholmod")
+            return _Factor(C, "cholmod", analyses)
         except ImportError:
             if factorization == "cholmod":
                 raise EigenSolverError(
@@ -255,6 +264,7 @@ def eigensolve(
     X0: np.ndarray | None = None,
     maxiter: int | None = None,
     exact: np.ndarray | None = None,
+    analyses: Analyses | None = None,
 ) -> EigenResult:
     """The ``k`` eigenpairs of A f = λ B f nearest to ``shift`` (the smallest, for σ below them).
 
@@ -295,6 +305,10 @@ def eigensolve(
         Neumann conditions): the block method locks them from the start instead of
         rediscovering them, and their eigenvalues are their Rayleigh quotients. Left to
         ARPACK and the dense path otherwise.
+    analyses : descriptors.cholmod.Analyses, optional
+        Symbolic analyses of sparsity patterns kept between calls: a CHOLMOD factorization of
+        a matrix with a pattern seen before (every bundle of a mesh has the trivial bundle's)
+        skips the ordering and symbolic factorization.
 
     Returns
     -------
@@ -341,19 +355,34 @@ def eigensolve(
     if exact is not None:
         exact = np.asarray(exact, dtype=dtype).reshape(n, -1)[perm]
     res = _eigensolve_sparse(
-        A, B, k, shift, factorization, tol, v0, ncv, method, block, X0, maxiter, exact, t_start
-    )
+        A, B, k, shift, factorization, tol, v0, ncv, method, block, X0, maxiter, exact, t_start,
+        analyses,
+    )  # fmt: skip
     X = np.empty_like(res.eigenvectors)
     X[perm] = res.eigenvectors
     return replace(res, eigenvectors=X)
 
 
 def _eigensolve_sparse(
-    A, B, k, shift, factorization, tol, v0, ncv, method, block, X0, maxiter, exact, t_start
+    A,
+    B,
+    k,
+    shift,
+    factorization,
+    tol,
+    v0,
+    ncv,
+    method,
+    block,
+    X0,
+    maxiter,
+    exact,
+    t_start,
+    analyses=None,
 ) -> EigenResult:
     n = A.shape[0]
     C = (A - shift * B).tocsc()
-    fac = _factor(C, factorization)
+    fac = _factor(C, factorization, analyses)
     attempts = 0
     block = int(block)
     if block < 1:

@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import scipy.sparse as sp
 
+from .cholmod import Analyses
 from .eigen import DENSE_LIMIT, EigenResult, eigensolve
 from .fem import Discretization, discretize
 from .mesh import MeshInfo, mesh_info, validate_and_measure, validate_mesh
@@ -382,10 +383,12 @@ def _solve_one(state: dict, chi: str) -> BundleSpectrum:
     """One bundle, with its warm start, and without eigenvectors unless they are kept.
 
     ``state`` holds the arguments of :func:`solve_bundles` shared by all bundles: ``problem``,
-    ``k``, ``shift``, ``factorization``, ``warm_start``, ``keep_eigenvectors`` and
-    ``eigen_options``.
+    ``k``, ``shift``, ``factorization``, ``warm_start``, ``keep_eigenvectors``,
+    ``eigen_options`` and ``analyses`` (the CHOLMOD analyses of the process).
     """
     opts = dict(state["eigen_options"])
+    if state.get("analyses") is not None:
+        opts.setdefault("analyses", state["analyses"])
     warm = state["warm_start"]
     if warm is not None:
         try:
@@ -480,6 +483,9 @@ def solve_bundles(
         "eigen_options": eigen_options,
         # computed before the workers fork, so they share them
         "signs": generator_signs(problem) if sum("1" in c for c in chis) > 1 else None,
+        # one symbolic factorization for all bundles (they share the sparsity pattern); each
+        # worker process makes its own on its first bundle
+        "analyses": Analyses(),
         "parent": os.getpid(),
         "solve_one": _solve_one,
     }

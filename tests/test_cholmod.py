@@ -1,0 +1,91 @@
+"""CHOLMOD through its C interface: factors, shared analyses, refusal, fallback to cholespy."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from descriptors import cholmod, eigen
+from descriptors.spectra import default_shift, prepare, solve_bundles
+from experiments.shapes import torus_of_revolution
+
+
+@pytest.fixture(scope="module")
+def problem():
+    V, F = torus_of_revolution(1.0, 0.4, 40, 16)
+    return prepare(V, F, 1)
+
+
+def shifted(problem, chi="00"):
+    from descriptors.topology import transition_set
+
+    A, B = problem.discretization.matrices(transition_set(problem.generators, chi))
+    return (A - default_shift(problem) * B).tocsc()
+
+
+def test_the_library_loads_and_its_layout_is_checked():
+    lib = cholmod.load()
+    assert lib is not None
+    assert cholmod._layout_ok(lib)
+
+
+def test_factor_solves_blocks_and_vectors(problem):
+    C = shifted(problem, "10")
+    f = cholmod.Factor(C)
+    rng = np.random.default_rng(0)
+    R = rng.standard_normal((C.shape[0], 5))
+    X = f.solve(R)
+    assert X.shape == R.shape and X.flags.c_contiguous
+    ref = spla.spsolve(C, R)
+    assert np.abs(X - ref).max() < 1e-10 * np.abs(ref).max()
+    x = f.solve(R[:, 2])
+    assert x.shape == (C.shape[0],) and np.abs(x - ref[:, 2]).max() < 1e-10 * np.abs(ref).max()
+    # the same factor again, with other block widths (CHOLMOD's workspace is reused)
+    assert np.abs(f.solve(R[:, :2]) - ref[:, :2]).max() < 1e-10 * np.abs(ref).max()
+
+
+def test_one_analysis_serves_every_matrix_with_its_pattern(problem):
+    analyses = cholmod.Analyses()
+    C0, C1 = shifted(problem, "00"), shifted(problem, "11")
+    a0 = analyses.of(C0)
+    assert analyses.of(C1) is a0 and len(analyses) == 1
+    f_shared, f_own = cholmod.Factor(C1, a0), cholmod.Factor(C1)
+    R = np.random.default_rng(1).standard_normal((C1.shape[0], 3))
+    assert np.abs(f_shared.solve(R) - f_own.solve(R)).max() < 1e-12 * np.abs(f_own.solve(R)).max()
+    # another pattern gets its own analysis
+    C2 = C0 + sp.diags(np.ones(C0.shape[0] - 5), 5) + sp.diags(np.ones(C0.shape[0] - 5), -5)
+    assert analyses.of(C2) is not a0 and len(analyses) == 2
+
+
+def test_indefinite_matrix_is_refused_and_eigensolve_falls_back_to_superlu(problem):
+    C = shifted(problem)
+    with pytest.raises(ValueError, match="not positive definite"):
+        cholmod.Factor(C - 1e3 * sp.identity(C.shape[0], format="csc"))
+    A, B = problem.discretization.matrices()
+    r = eigen.eigensolve(A, B, 8, 0.5 * (2.0 + 3.0))  # a shift inside the spectrum
+    assert r.factorization == "superlu"
+
+
+def test_bundles_share_one_analysis_per_process(problem, monkeypatch):
+    made = []
+    real = cholmod.Analysis
+
+    def counting(C, lib=None):
+        made.append(C.shape)
+        return real(C, lib)
+
+    monkeypatch.setattr(cholmod, "Analysis", counting)
+    s = solve_bundles(problem, 10, "all", workers=1)
+    assert len(s.bundles) == 4 and len(made) == 1
+
+
+def test_without_the_c_interface_cholespy_gives_the_same_spectra(problem, monkeypatch):
+    ref = solve_bundles(problem, 12, "all", workers=1)
+    monkeypatch.setattr(cholmod, "_LIB", [None])
+    assert cholmod.load() is None
+    other = solve_bundles(problem, 12, "all", workers=1)
+    for a, b in zip(ref.bundles, other.bundles, strict=True):
+        assert np.abs(a.eigenvalues - b.eigenvalues).max() < 1e-10 * a.eigenvalues.max()
+        assert b.solver.factorization == "cholmod"
