@@ -53,10 +53,11 @@ DENSE_LIMIT = 600
 FACTORIZATIONS = ("auto", "cholmod", "superlu", "dense")
 METHODS = ("auto", "block", "arpack")
 
-# Ritz tolerance of the block method, ‖T x − θ x‖_B <= tol θ: on the 100k sphere and the
-# 89k genus-2 bundles, 1e-11 gave eigenvalues equal to ARPACK's (tol = 0) to 1e-13 with 5 %
-# fewer solves than 1e-12; the few pairs left above POLISH_RESIDUAL are polished.
-BLOCK_TOL = 1e-11
+# Ritz tolerance of the block method, ‖T x − θ x‖_B <= tol θ. Against ARPACK (tol = 0), 1e-10
+# gave the same eigenvalues as 1e-11 (4e-15 relative on the 100k sphere) and the same largest
+# residual after polishing (3.2e-10 there, 5.0e-10 on four 89k genus-2 bundles), with 3 % and
+# 2 % fewer solves (229 vs 237, 785 vs 801); the pairs left above POLISH_RESIDUAL are polished.
+BLOCK_TOL = 1e-10
 # Pairs with a relative residual above this get one inverse-iteration step (see _polish).
 POLISH_RESIDUAL = 5e-10
 
