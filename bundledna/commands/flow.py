@@ -104,6 +104,7 @@ def plot_flow(
 
 
 def run(args) -> int:
+    from descriptors.cholmod import Analyses
     from descriptors.holonomy import check_phases, holonomy_spectrum, real_chi
     from descriptors.mesh_io import display_path
 
@@ -137,12 +138,13 @@ def run(args) -> int:
     lam = np.zeros((len(phases), args.k))
     residual = 0.0
     done: dict[float, np.ndarray] = {}
+    analyses = Analyses()  # every phase off {0, 1/2} has the same pattern: one analysis
     for i, a in enumerate(phases):
         key = round(min(a, 1.0 - a), 12) if mirror else round(a % 1.0, 12)
         if key not in done:
             ph = base.copy()
             ph[args.generator] = a
-            s = holonomy_spectrum(problem, ph, args.k, keep_eigenvectors=False)
+            s = holonomy_spectrum(problem, ph, args.k, keep_eigenvectors=False, analyses=analyses)
             done[key] = s.eigenvalues
             residual = max(residual, float(s.residuals.max()))
             print(
