@@ -1,8 +1,11 @@
 """Generalized symmetric eigensolver A f = λ B f by shift-invert Lanczos.
 
-A − σB (σ < 0, so SPD for A positive semidefinite) is factorized once with CHOLMOD through
-cholespy, or with SuperLU when cholespy is unavailable or refuses the matrix. Two Krylov
-methods iterate on the factorization:
+A − σB (σ < 0, so SPD for A positive semidefinite) is factorized once with CHOLMOD, called
+through its C interface in cholespy's library (:mod:`descriptors.cholmod`: one METIS ordering
+and symbolic analysis per sparsity pattern, shared by every matrix with that pattern, e.g. all
+bundles of a mesh; cholespy's own class when that interface cannot be used), or with SuperLU
+when cholespy is unavailable or CHOLMOD refuses the matrix. Two Krylov methods iterate on the
+factorization:
 
 - ``"block"`` (what ``"auto"`` uses): thick-restart block Lanczos in the B-inner product
   (:mod:`descriptors.lanczos`). It solves blocks of right-hand sides, which CHOLMOD does 2×

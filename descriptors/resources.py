@@ -18,9 +18,12 @@ import numpy as np
 
 log = logging.getLogger(__name__)
 
-FILL_PER_NLOGN = 44.4
-BYTES_PER_NNZ = 19.8
-# The estimate underestimated the measured peak by up to 16 %; refuse at 1.5x to be safe.
+# A relative least-squares fit of the peak-RSS increase of descriptors.cholmod.Factor (METIS
+# analysis, supernodal numeric factorization converted to a simplicial factor) on 12 matrices
+# of P1-P3 meshes, 10k-480k unknowns (docs/robustness.md).
+FILL_PER_NLOGN = 61.2
+BYTES_PER_NNZ = 22.4
+# The estimate underestimated the measured peak by up to 21 %; refuse at 1.5x to be safe.
 SAFETY = 1.5
 
 

@@ -116,7 +116,7 @@ def test_memory_estimate_and_refusal(problem):
     C = (A + 0.1 * B).tocsc()
     est = estimate_factor_memory(C)
     n = C.shape[0]
-    assert est == int(44.4 * n * np.log2(n) + 19.8 * C.nnz)
+    assert est == int(61.2 * n * np.log2(n) + 22.4 * C.nnz)
     assert check_memory(C, available=10 * 2**30, k=6) >= est
     with pytest.raises(
         ResourceError,
