@@ -262,7 +262,7 @@ def prepare(
     V, F, L, topo, area = validate_and_measure(V, F, lengths, largest_component)
     # validation refuses or drops all but one component
     info = mesh_info(F, L, topo, components=1, area=area)
-    gens = tree_cotree(F, L, topo, method=generators, root=root)
+    gens = tree_cotree(F, L, topo, method=generators, root=root, connected_beta=info.beta)
     disc = discretize(F, L, order, topo, area=area)
     bcs = parse_boundary_condition(bc, info.boundary_loops)
     dirichlet_loops = [i for i, c in enumerate(bcs) if c == "dirichlet"]

@@ -264,6 +264,7 @@ def tree_cotree(
     topo: EdgeTopology | None = None,
     method: str = "shortest",
     root: int | None = None,
+    connected_beta: int | None = None,
 ) -> Generators:
     """Relative tree–cotree generators (Erickson–Whittlesey).
 
@@ -283,6 +284,9 @@ def tree_cotree(
     method : {"shortest", "bfs"}
     root : int, optional
         Base vertex of a closed surface.
+    connected_beta : int, optional
+        β of the mesh when the caller knows it is connected (e.g. after validation): 0 returns
+        the empty basis without building the trees (a third of ``prepare`` on a 100k sphere).
 
     Returns
     -------
@@ -307,6 +311,10 @@ def tree_cotree(
         root_node = 0 if root is None else int(root)
         if not 0 <= root_node < nv:
             raise ValueError(f"root {root_node} out of range for {nv} vertices")
+    if connected_beta == 0:
+        empty = sp.csr_matrix((0, ne), dtype=np.int8)
+        return Generators((), empty, sp.csc_matrix((ne, 0), dtype=np.int8), method,
+                          -1 if has_boundary else root_node)  # fmt: skip
     node = np.where(on_boundary, root_node, np.arange(nv))
     n_nodes = nv + 1
 

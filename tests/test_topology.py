@@ -107,3 +107,20 @@ def test_large_mesh_index_keys_do_not_overflow(method):
     V, F = torus_of_revolution(1.0, 0.4, 320, 150)
     gens = tree_cotree(F, edge_lengths(V, F), method=method)
     assert gens.beta == 2
+
+
+def test_known_zero_beta_skips_the_trees_and_gives_the_empty_basis():
+    from descriptors.mesh import validate_mesh
+    from descriptors.spectra import prepare
+    from experiments.shapes import sphere
+
+    V, F = sphere(3)
+    keep = V[F].mean(axis=1)[:, 2] > 0.1
+    Vc, Fc, _ = validate_mesh(V, F[keep])  # a cap: one boundary loop, relative beta 0
+    for V_, F_ in ((V, F), (Vc, Fc)):
+        p = prepare(V_, F_, 1)
+        full = tree_cotree(p.F, p.L, p.discretization.topo)
+        assert p.beta == full.beta == p.generators.beta == 0
+        assert p.generators.root == full.root
+        assert p.generators.edge_sets.shape == full.edge_sets.shape
+        assert p.generators.dual_cycles.shape == full.dual_cycles.shape
