@@ -166,8 +166,9 @@ class MostlyReal:
 class _Factor:
     """Solve with (A − σB) by CHOLMOD or SuperLU, counting solves (columns).
 
-    A complex Hermitian ``C`` is factorized through its real embedding; ``solve`` then takes
-    and returns complex arrays.
+    A complex Hermitian ``C`` is factorized through its real embedding (CHOLMOD's own complex
+    factor solved 3x slower than the embedding's, 4.2-4.8 vs 1.6 ms per column at 20k
+    unknowns, measured); ``solve`` then takes and returns complex arrays.
     """
 
     def __init__(self, C: sp.csc_matrix, kind: str, analyses: Analyses | None = None):
@@ -176,15 +177,15 @@ class _Factor:
         self.solves = 0
         self.seconds = 0.0  # time spent in solves
         self.kind = kind
-        self.complex = np.iscomplexobj(C)
-        self._chol = None
-        if self.complex:
+        self._chol = self._cholespy = self._lu = None
+        self.embedded = np.iscomplexobj(C)
+        if self.embedded:
             C = real_embedding(C)
-        if kind == "cholmod":
-            if cholmod.load() is not None:
-                analysis = analyses.of(C) if analyses is not None else None
-                self._chol = cholmod.Factor(C, analysis)
-            else:
+        if kind == "cholmod" and cholmod.load() is not None:
+            analysis = analyses.of(C) if analyses is not None else None
+            self._chol = cholmod.Factor(C, analysis)
+        else:
+            if kind == "cholmod":
                 from cholespy import CholeskySolverD, MatrixType
 
                 C = sp.tril(C, format="csc")  # cholespy reads the lower triangle only
@@ -195,29 +196,29 @@ class _Factor:
                     np.ascontiguousarray(C.data, dtype=np.float64),
                     MatrixType.CSC,
                 )
-        else:
-            self._lu = spla.splu(
-                C.tocsc(),
-                permc_spec="MMD_AT_PLUS_A",
-                diag_pivot_thresh=0.0,
-                options={"SymmetricMode": True},
-            )
+            else:
+                self._lu = spla.splu(
+                    C.tocsc(),
+                    permc_spec="MMD_AT_PLUS_A",
+                    diag_pivot_thresh=0.0,
+                    options={"SymmetricMode": True},
+                )
         self.factor_seconds = time.perf_counter() - t0
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         t0 = time.perf_counter()
         self.solves += 1 if b.ndim == 1 else b.shape[1]
-        if self.complex:
+        if self.embedded:
             b = np.concatenate([b.real, b.imag])
         if self._chol is not None:
             x = self._chol.solve(b)
-        elif self.kind == "cholmod":
+        elif self._cholespy is not None:
             b = np.ascontiguousarray(b, dtype=np.float64)
             x = np.zeros_like(b)
             self._cholespy.solve(b, x)
         else:
             x = self._lu.solve(b)
-        if self.complex:
+        if self.embedded:
             z = np.empty(x[: self.n].shape, dtype=np.complex128)
             z.real, z.imag = x[: self.n], x[self.n :]
             x = z
