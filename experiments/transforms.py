@@ -1,0 +1,752 @@
+"""Shape transformations of the robustness benchmark (SHREC 2010 robust-retrieval protocol).
+
+Every transformation is a function ``f(V, F, strength, rng) -> (V, F)``: plain arrays in and
+out, ``strength`` an integer in ``1..5`` (larger is stronger), ``rng`` a
+``numpy.random.Generator`` that makes the result reproducible. The output is a valid manifold
+mesh (one component, no unreferenced vertices) that :func:`descriptors.spectra.prepare`
+accepts; a transformation that cannot produce one raises :class:`TransformError`.
+
+Transformations (:data:`TRANSFORMS`)
+------------------------------------
+``isometry``
+    Near-isometric bending: libigl ARAP with two handle regions (the 4 % of vertices at each
+    end of the principal axis); one is held, the other is rotated rigidly about the shape's
+    centre by ``12° × strength``, and ARAP moves the rest.
+``remesh``
+    Midpoint subdivision, a tangential jitter and edge-collapse decimation
+    (:func:`experiments.shapes.remesh`) to ``REMESH_FRACTIONS[strength - 1]`` of the face
+    count: strength 1 keeps the count with new connectivity, 5 keeps 30 % of the faces.
+``noise``
+    Gaussian displacement along the vertex normals, σ = ``0.1 × strength`` mean edge lengths
+    (:func:`experiments.shapes.add_noise`).
+``shot_noise``
+    ``0.4 % × strength`` of the vertices (at least one) pushed out along their normal by
+    ``SHOT_AMPLITUDE`` = 4 mean edge lengths.
+``scale``
+    Scaling about the origin by ``SCALE_FACTORS[strength - 1]`` (from 1/4 to 5.7); the
+    descriptors are area-normalized, so this one measures how invariant they are in practice.
+``local_scale``
+    Scaling of a geodesic neighbourhood (radius 0.25 × the bounding-box diagonal, graph
+    distance) about a random vertex by ``1 + 0.15 × strength``, with a smooth (C¹) fall-off.
+``holes``
+    ``strength`` small holes: the faces touching the vertices within a geodesic radius
+    ``max(0.05 √area, 1.5 h)`` of a random centre are removed (``h`` the mean edge length),
+    the holes at least 3 radii from each other and from an existing boundary. The new
+    boundary loops change β (β = 2g + b − 1 for b ≥ 1 loops): ``strength − 1`` more on a
+    closed surface, ``strength`` more on one with boundary. The index solves Neumann problems
+    on every boundary.
+``topology``
+    On a surface of genus ≥ 1 a handle is closed (genus − 1, β − 2): the faces touching a band
+    of ``strength`` vertex rings (fewer on a handle too thin for it) around the shortest
+    tree–cotree generator loop that works are removed, and both holes are capped. On a genus-0
+    surface a tunnel is opened (genus + 1, β + 2): two disks are removed and joined by a tube
+    arching over the surface; the disks' geodesic distance grows with the strength.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import igl
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import dijkstra
+
+TRANSFORMS = (
+    "isometry",
+    "remesh",
+    "noise",
+    "shot_noise",
+    "scale",
+    "local_scale",
+    "holes",
+    "topology",
+)
+STRENGTHS = (1, 2, 3, 4, 5)
+
+BEND_DEGREES = 12.0
+HANDLE_FRACTION = 0.04
+REMESH_FRACTIONS = (1.0, 0.8, 0.6, 0.45, 0.3)
+NOISE_SIGMA = 0.1
+SHOT_FRACTION = 0.004
+SHOT_AMPLITUDE = 4.0
+SCALE_FACTORS = tuple(2.0 ** (s / 2 if s % 2 else -s / 2) for s in STRENGTHS)
+LOCAL_RADIUS = 0.25
+LOCAL_GAIN = 0.15
+HOLE_RADIUS = 0.05
+ATTEMPTS = 40
+
+
+class TransformError(ValueError):
+    """A transformation that could not produce a valid mesh of the requested kind."""
+
+
+# ---------------------------------------------------------------------------------------------
+# Helpers
+# ---------------------------------------------------------------------------------------------
+
+
+def _check_strength(strength: int) -> int:
+    s = int(strength)
+    if s not in STRENGTHS:
+        raise ValueError(f"strength must be one of {STRENGTHS}, got {strength}")
+    return s
+
+
+def _arrays(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(F, dtype=np.int64)
+
+
+def oriented(F: np.ndarray) -> np.ndarray:
+    """Faces flipped to a consistent orientation (libigl ``bfs_orient``; orientable input)."""
+    return np.ascontiguousarray(igl.bfs_orient(np.ascontiguousarray(F, dtype=np.int64))[0])
+
+
+def mean_edge_length(V: np.ndarray, F: np.ndarray) -> float:
+    """Mean edge length (each interior edge counted twice, as libigl does)."""
+    return float(igl.edge_lengths(*_arrays(V, F)).mean())
+
+
+def _compact(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Drop unreferenced vertices and renumber."""
+    used = np.unique(F)
+    remap = np.full(len(V), -1, dtype=np.int64)
+    remap[used] = np.arange(len(used))
+    return np.ascontiguousarray(V[used], dtype=np.float64), remap[F]
+
+
+def _edge_graph(V: np.ndarray, F: np.ndarray) -> sp.csr_matrix:
+    """Symmetric vertex graph weighted by edge length."""
+    e = np.vstack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    e = np.unique(np.sort(e, axis=1), axis=0)
+    w = np.linalg.norm(V[e[:, 0]] - V[e[:, 1]], axis=1)
+    n = len(V)
+    G = sp.coo_matrix((w, (e[:, 0], e[:, 1])), shape=(n, n))
+    return (G + G.T).tocsr()
+
+
+def _hop_graph(F: np.ndarray, n: int) -> sp.csr_matrix:
+    e = np.vstack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    G = sp.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n))
+    return ((G + G.T) > 0).astype(float).tocsr()
+
+
+def _boundary_edges(F: np.ndarray) -> np.ndarray:
+    """Directed boundary half-edges ``(a, b)`` as they run in their face."""
+    he = np.vstack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    key = np.sort(he, axis=1)
+    _, inv, cnt = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    return he[cnt[inv.ravel()] == 1]
+
+
+def boundary_loops(F: np.ndarray) -> list[np.ndarray]:
+    """Boundary loops as vertex sequences in the direction of their faces' half-edges."""
+    he = _boundary_edges(np.asarray(F, dtype=np.int64))
+    nxt = dict(zip(he[:, 0].tolist(), he[:, 1].tolist(), strict=True))
+    loops, seen = [], set()
+    for start in he[:, 0].tolist():
+        if start in seen:
+            continue
+        loop, v = [], start
+        while v not in seen:
+            seen.add(v)
+            loop.append(v)
+            v = nxt[v]
+        loops.append(np.asarray(loop, dtype=np.int64))
+    return loops
+
+
+def _facts(V: np.ndarray, F: np.ndarray):
+    """``MeshInfo`` and generators of a mesh that must pass validation."""
+    from descriptors.spectra import prepare
+
+    try:
+        return prepare(V, F)
+    except Exception as exc:  # MeshError, TopologyError: this attempt produced a bad mesh
+        raise TransformError(f"invalid mesh: {exc}") from exc
+
+
+def _normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    return np.asarray(igl.per_vertex_normals(*_arrays(V, F)), dtype=np.float64)
+
+
+def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    a = axis / np.linalg.norm(axis)
+    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+# ---------------------------------------------------------------------------------------------
+# Geometry-only transformations
+# ---------------------------------------------------------------------------------------------
+
+
+def isometry(
+    V: np.ndarray, F: np.ndarray, strength: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Near-isometric bending by libigl ARAP with two handle regions.
+
+    Parameters
+    ----------
+    V : (n, 3) float array
+    F : (m, 3) int array
+    strength : int
+        1..5: the far handle turns by ``BEND_DEGREES × strength`` about the centre.
+    rng : numpy.random.Generator
+        Chooses the end of the principal axis that moves and the sense of the bend.
+
+    Returns
+    -------
+    V2, F2 : arrays
+        Bent positions, the same faces.
+    """
+    s = _check_strength(strength)
+    V, F = _arrays(V, F)
+    c = V.mean(axis=0)
+    _, _, vt = np.linalg.svd(V - c, full_matrices=False)
+    a, bend_axis = vt[0], vt[1] if rng.random() < 0.5 else -vt[1]
+    t = (V - c) @ a
+    if rng.random() < 0.5:
+        t = -t
+    lo, hi = np.quantile(t, [HANDLE_FRACTION, 1 - HANDLE_FRACTION])
+    fixed, moved = np.flatnonzero(t <= lo), np.flatnonzero(t >= hi)
+    angle = np.deg2rad(BEND_DEGREES * s)
+    pivot = V[fixed].mean(axis=0)
+    # initial guess: each vertex turned by a share of the angle growing along the axis
+    w = np.clip((t - lo) / (hi - lo), 0.0, 1.0)
+    U0 = np.empty_like(V)
+    for i in range(len(V)):
+        R = _rotation(bend_axis, angle * w[i])
+        U0[i] = pivot + R @ (V[i] - pivot)
+    R = _rotation(bend_axis, angle)
+    b = np.concatenate([fixed, moved]).astype(np.int64)
+    bc = np.vstack([V[fixed], pivot + (V[moved] - pivot) @ R.T])
+    data = igl.ARAPData()
+    data.max_iter = 20
+    igl.arap_precomputation(V, F, 3, b.astype(np.int32), data)
+    U = np.asarray(igl.arap_solve(bc, data, U0), dtype=np.float64)
+    if not np.all(np.isfinite(U)):
+        raise TransformError("ARAP returned non-finite positions")
+    return np.ascontiguousarray(U), F.copy()
+
+
+def remesh(
+    V: np.ndarray, F: np.ndarray, strength: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Subdivide, jitter and decimate to ``REMESH_FRACTIONS[strength - 1]`` of the faces.
+
+    Parameters
+    ----------
+    V : (n, 3) float array
+    F : (m, 3) int array
+    strength : int
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    V2, F2 : arrays
+        A new triangulation of the same surface (same Euler characteristic).
+    """
+    from experiments.shapes import remesh as subdivide_and_decimate
+
+    s = _check_strength(strength)
+    V, F = _arrays(V, F)
+    target = max(int(round(REMESH_FRACTIONS[s - 1] * len(F))), 20)
+    try:
+        return subdivide_and_decimate(V, F, seed=int(rng.integers(2**31)), target_faces=target)
+    except ValueError as exc:
+        raise TransformError(str(exc)) from exc
+
+
+def noise(
+    V: np.ndarray, F: np.ndarray, strength: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Gaussian noise along the normals, σ = ``NOISE_SIGMA × strength`` mean edge lengths.
+
+    Parameters
+    ----------
+    V : (n, 3) float array
+    F : (m, 3) int array
+    strength : int
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    V2, F2 : arrays
+    """
+    from experiments.shapes import add_noise
+
+    s = _check_strength(strength)
+    V, F = _arrays(V, F)
+    return add_noise(V, F, NOISE_SIGMA * s, seed=int(rng.integers(2**31))), F.copy()
+
+
+def shot_noise(
+    V: np.ndarray, F: np.ndarray, strength: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Spikes: ``SHOT_FRACTION × strength`` of the vertices pushed out along their normals.
+
+    Parameters
+    ----------
+    V : (n, 3) float array
+    F : (m, 3) int array
+    strength : int
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    V2, F2 : arrays
+        Each chosen vertex moved by ``SHOT_AMPLITUDE`` mean edge lengths.
+    """
+    s = _check_strength(strength)
+    V, F = _arrays(V, F)
+    count = max(1, int(round(SHOT_FRACTION * s * len(V))))
+    idx = rng.choice(len(V), size=count, replace=False)
+    out = V.copy()
+    out[idx] += SHOT_AMPLITUDE * mean_edge_length(V, F) * _normals(V, F)[idx]
+    return out, F.copy()
+
+
+def scale(
+    V: np.ndarray, F: np.ndarray, strength: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Scaling about the origin by ``SCALE_FACTORS[strength - 1]``.
+
+    Parameters
+    ----------
+    V : (n, 3) float array
+    F : (m, 3) int array
+    strength : int
+    rng : numpy.random.Generator
+        Unused (the factor is fixed by the strength).
+
+    Returns
+    -------
+    V2, F2 : arrays
+    """
+    s = _check_strength(strength)
+    V, F = _arrays(V, F)
+    return V * SCALE_FACTORS[s - 1], F.copy()
+
+
+def local_scale(
+    V: np.ndarray, F: np.ndarray, strength: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Scale a geodesic neighbourhood of a random vertex by ``1 + LOCAL_GAIN × strength``.
+
+    The factor falls off smoothly with the graph distance ``d`` from the centre:
+    ``x ↦ c + (x − c)(1 + (σ − 1) w)``, ``w = (1 − (d/r)²)²`` inside radius ``r``.
+
+    Parameters
+    ----------
+    V : (n, 3) float array
+    F : (m, 3) int array
+    strength : int
+    rng : numpy.random.Generator
+        Chooses the centre.
+
+    Returns
+    -------
+    V2, F2 : arrays
+    """
+    s = _check_strength(strength)
+    V, F = _arrays(V, F)
+    r = LOCAL_RADIUS * float(np.linalg.norm(np.ptp(V, axis=0)))
+    center = int(rng.integers(len(V)))
+    d = dijkstra(_edge_graph(V, F), indices=center, limit=r)
+    u = np.where(np.isfinite(d), d / r, 1.0)
+    w = np.clip(1 - u**2, 0, None) ** 2
+    sigma = 1.0 + LOCAL_GAIN * s
+    c = V[center]
+    return c + (V - c) * (1 + (sigma - 1) * w)[:, None], F.copy()
+
+
+# ---------------------------------------------------------------------------------------------
+# Holes and topology
+# ---------------------------------------------------------------------------------------------
+
+
+def _disk_faces(V, F, G, center: int, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """Faces touching the vertices within graph distance ``radius`` of ``center``."""
+    d = dijkstra(G, indices=center, limit=radius * 1.0001)
+    inside = np.isfinite(d)
+    return np.flatnonzero(inside[F].any(axis=1)), np.flatnonzero(inside)
+
+
+def _hole_radius(V, F) -> float:
+    area = float(igl.doublearea(V, F).sum() / 2)
+    return max(HOLE_RADIUS * np.sqrt(area), 1.5 * mean_edge_length(V, F))
+
+
+def holes(
+    V: np.ndarray, F: np.ndarray, strength: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Cut ``strength`` small disks out of the surface.
+
+    Parameters
+    ----------
+    V : (n, 3) float array
+    F : (m, 3) int array
+    strength : int
+        Number of holes.
+    rng : numpy.random.Generator
+        Chooses the centres (re-drawn until the holes are apart and the mesh stays manifold).
+
+    Returns
+    -------
+    V2, F2 : arrays
+        ``strength`` more boundary loops than the input.
+
+    Raises
+    ------
+    TransformError
+        No valid set of centres in :data:`ATTEMPTS` draws.
+    """
+    s = _check_strength(strength)
+    V, F = _arrays(V, F)
+    F = oriented(F)
+    before = _facts(V, F).info
+    G = _edge_graph(V, F)
+    r = _hole_radius(V, F)
+    border = np.unique(_boundary_edges(F))
+    for _ in range(ATTEMPTS):
+        centers = rng.choice(len(V), size=s, replace=False)
+        # apart from each other and from the boundary: 3 radii from every other disk centre
+        dc = dijkstra(G, indices=centers, limit=3 * r)
+        if np.isfinite(dc[:, centers]).sum() > s:
+            continue
+        if len(border) and np.isfinite(dc[:, border]).any():
+            continue
+        remove = np.concatenate([_disk_faces(V, F, G, int(c), r)[0] for c in centers])
+        keep = np.setdiff1d(np.arange(len(F)), remove)
+        W, H = _compact(V, F[keep])
+        try:
+            info = _facts(W, H).info
+        except TransformError:
+            continue
+        if info.boundary_loops == before.boundary_loops + s and info.genus == before.genus:
+            return W, H
+    raise TransformError(f"no valid placement of {s} holes in {ATTEMPTS} draws")
+
+
+def _near(G, centers, border, limit) -> bool:
+    """Whether a boundary vertex is within graph distance ``limit`` of a centre."""
+    d = dijkstra(G, indices=centers, limit=limit)
+    return bool(np.isfinite(d[:, border]).any())
+
+
+def _simple_cycle(vertices: np.ndarray) -> np.ndarray | None:
+    """The simple cycle of a closed vertex walk with back-and-forth tails, or None."""
+    seq = list(map(int, vertices))
+    changed = True
+    while changed and len(seq) > 2:
+        changed = False
+        n = len(seq)
+        for i in range(n):
+            if seq[(i - 1) % n] == seq[(i + 1) % n]:
+                # a spike x, y, x: drop y and the repeated x
+                drop = {i, (i + 1) % n}
+                seq = [v for j, v in enumerate(seq) if j not in drop]
+                changed = True
+                break
+    if len(seq) < 3 or len(set(seq)) != len(seq):
+        return None
+    return np.asarray(seq, dtype=np.int64)
+
+
+def _cap(V: np.ndarray, F: np.ndarray, loop: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Close one boundary loop by a ring of new vertices halfway to its centroid and a fan."""
+    n = len(V)
+    c = V[loop].mean(axis=0)
+    ring = 0.5 * (V[loop] + c)
+    m = len(loop)
+    r_idx = n + np.arange(m)
+    c_idx = n + m
+    faces = []
+    for i in range(m):
+        a, b = loop[i], loop[(i + 1) % m]
+        ra, rb = r_idx[i], r_idx[(i + 1) % m]
+        # the loop runs along its faces' half-edges (a, b): the cap uses (b, a)
+        faces += [(b, a, ra), (b, ra, rb), (rb, ra, c_idx)]
+    return np.vstack([V, ring, c]), np.vstack([F, np.asarray(faces, dtype=np.int64)])
+
+
+def close_handle(
+    V: np.ndarray, F: np.ndarray, strength: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Cut a handle along a short non-separating loop and cap both holes (genus − 1).
+
+    The candidate loops are the tree–cotree generator loops of
+    :func:`descriptors.topology.tree_cotree` (shortest-path variant) with their tails removed,
+    shortest first (on a surface with boundary: the loops of the surface with its boundary
+    capped that stay off the caps). The faces touching the vertices within ``strength`` rings
+    of the loop (ring 1: the loop itself) are removed and the two new boundary loops are
+    capped (:func:`_cap`). The first loop whose result is a valid mesh of genus one less, with
+    the old boundary loops untouched, is used; where no loop works at that width (a thin
+    handle: the band would swallow it), the band is narrowed one ring at a time.
+
+    Parameters
+    ----------
+    V : (n, 3) float array
+    F : (m, 3) int array
+        Orientable, genus ≥ 1.
+    strength : int
+        Width of the removed band in vertex rings (at most).
+    rng : numpy.random.Generator
+        Unused (the shortest working loop is deterministic).
+
+    Returns
+    -------
+    V2, F2 : arrays
+
+    Raises
+    ------
+    TransformError
+        Genus 0, or no loop gives a valid result.
+    """
+    s = _check_strength(strength)
+    V, F = _arrays(V, F)
+    F = oriented(F)
+    problem = _facts(V, F)
+    info = problem.info
+    if not info.genus:
+        raise TransformError("close_handle needs an orientable surface of genus >= 1")
+    if info.boundary_loops:
+        # generators of a surface with boundary are boundary-to-boundary paths: take the loops
+        # of the surface with its boundary capped, those that stay off the caps
+        Vc, Fc = V, F
+        for lp in boundary_loops(F):
+            Vc, Fc = _cap(Vc, Fc, lp)
+        problem = _facts(Vc, Fc)
+    cycles = []
+    for g in problem.generators.generators:
+        if g.kind != "loop":
+            continue
+        cyc = _simple_cycle(g.vertices)
+        if cyc is not None and cyc.max() < len(V):
+            length = np.linalg.norm(V[cyc] - V[np.roll(cyc, -1)], axis=1).sum()
+            cycles.append((length, cyc))
+    cycles.sort(key=lambda x: x[0])
+    H = _hop_graph(F, len(V))
+    tries = [(width, cyc) for width in range(s, 0, -1) for _, cyc in cycles]
+    for width, cyc in tries:
+        hops = dijkstra(H, indices=cyc, limit=width - 0.5, min_only=True, unweighted=True)
+        band = np.isfinite(hops)
+        keep = ~band[F].any(axis=1)
+        W, G = _compact(V, F[keep])
+        loops = _new_loops(F, keep, boundary_loops(G))
+        if len(loops) != 2:
+            continue
+        for lp in loops:
+            W, G = _cap(W, G, lp)
+        try:
+            out = _facts(W, G).info
+        except TransformError:
+            continue
+        if out.genus == info.genus - 1 and out.boundary_loops == info.boundary_loops:
+            return W, G
+    raise TransformError("no generator loop could be cut and capped into a valid mesh")
+
+
+def _new_loops(F, keep, loops) -> list[np.ndarray]:
+    """The loops of the compacted mesh that did not exist before the faces were removed."""
+    used = np.unique(F[keep])
+    old_border = set(np.unique(_boundary_edges(F)).tolist())
+    return [lp for lp in loops if not set(used[lp].tolist()) <= old_border]
+
+
+def _arc_params(P: np.ndarray) -> np.ndarray:
+    seg = np.linalg.norm(np.roll(P, -1, axis=0) - P, axis=1)
+    return np.concatenate([[0.0], np.cumsum(seg)[:-1]]) / seg.sum()
+
+
+def _sample_loop(P: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """Points at arc-length fractions ``theta`` along the closed polygon ``P``."""
+    tp = np.append(_arc_params(P), 1.0)
+    Q = np.vstack([P, P[:1]])
+    return np.column_stack([np.interp(theta, tp, Q[:, j]) for j in range(3)])
+
+
+def _zipper(lower: np.ndarray, tl: np.ndarray, upper: np.ndarray, tu: np.ndarray) -> list:
+    """Triangles between two rings of the same direction, lower ring's edges forward."""
+    faces, i, j = [], 0, 0
+    nl, nu = len(lower), len(upper)
+    tl = np.append(tl, 1.0)
+    tu = np.append(tu, 1.0)
+    while i < nl or j < nu:
+        if j >= nu or (i < nl and tl[i + 1] <= tu[j + 1]):
+            faces.append((lower[i % nl], lower[(i + 1) % nl], upper[j % nu]))
+            i += 1
+        else:
+            faces.append((lower[i % nl], upper[(j + 1) % nu], upper[j % nu]))
+            j += 1
+    return faces
+
+
+def open_tunnel(
+    V: np.ndarray, F: np.ndarray, strength: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Remove two small disks and join their boundaries by a tube (genus + 1).
+
+    The disks (radius as in :func:`holes`) are centred at a random vertex ``p`` and at the
+    vertex ``q`` whose graph distance from it is closest to ``(0.15 + 0.05 × strength) √area``
+    (at least ``3 r + strength × h``, ``r`` the disk radius, ``h`` the mean edge length).
+    The tube is a half-circle arch from ``p`` to ``q`` over the surface (its height the half
+    distance plus two disk radii), with rings about one mean edge length apart; the rings
+    interpolate the two boundary loops' shapes, matched with the least twist.
+
+    Parameters
+    ----------
+    V : (n, 3) float array
+    F : (m, 3) int array
+        Orientable.
+    strength : int
+    rng : numpy.random.Generator
+        Chooses ``p`` (re-drawn until the result is valid).
+
+    Returns
+    -------
+    V2, F2 : arrays
+
+    Raises
+    ------
+    TransformError
+        No valid tunnel in :data:`ATTEMPTS` draws.
+    """
+    s = _check_strength(strength)
+    V, F = _arrays(V, F)
+    F = oriented(F)
+    info = _facts(V, F).info
+    if info.genus is None:
+        raise TransformError("open_tunnel needs an orientable surface")
+    G = _edge_graph(V, F)
+    r = _hole_radius(V, F)
+    h = mean_edge_length(V, F)
+    area = float(igl.doublearea(V, F).sum() / 2)
+    # the disks at least a radius apart on small meshes, where the radius is 1.5 h
+    target = max((0.15 + 0.05 * s) * np.sqrt(area), 3 * r + s * h)
+    N = _normals(V, F)
+    border = np.unique(_boundary_edges(F))
+    for _ in range(ATTEMPTS):
+        p = int(rng.integers(len(V)))
+        dp = dijkstra(G, indices=p)
+        q = int(np.argmin(np.abs(np.where(np.isfinite(dp), dp, np.inf) - target)))
+        if dp[q] < 3 * r:
+            continue
+        if len(border) and _near(G, np.array([p, q]), border, 2 * r):
+            continue
+        fa, _ = _disk_faces(V, F, G, p, r)
+        fb, _ = _disk_faces(V, F, G, q, r)
+        if np.intersect1d(fa, fb).size:
+            continue
+        keep = np.setdiff1d(np.arange(len(F)), np.concatenate([fa, fb]))
+        W, H = _compact(V, F[keep])
+        new = _new_loops(F, keep, boundary_loops(H))
+        if len(new) != 2:
+            continue
+        # which loop surrounds p
+        da = [np.linalg.norm(W[lp].mean(axis=0) - V[p]) for lp in new]
+        A_loop, B_loop = (new[0], new[1]) if da[0] <= da[1] else (new[1], new[0])
+        try:
+            W2, H2 = _tube(W, H, A_loop, B_loop, V[p], V[q], N[p] + N[q], r, h)
+            out = _facts(W2, H2).info
+        except (TransformError, np.linalg.LinAlgError):
+            continue
+        if out.genus == info.genus + 1 and out.boundary_loops == info.boundary_loops:
+            return W2, H2
+    raise TransformError(f"no valid tunnel in {ATTEMPTS} draws")
+
+
+def _tube(W, H, A_loop, B_loop, p, q, n, r, h) -> tuple[np.ndarray, np.ndarray]:
+    """Faces and vertices of the arch joining boundary loops ``A_loop`` (at p) and ``B_loop``."""
+    chord = q - p
+    L = float(np.linalg.norm(chord))
+    d = chord / L
+    z = n - (n @ d) * d
+    if np.linalg.norm(z) < 1e-9:
+        z = np.cross(d, [1.0, 0.0, 0.0]) if abs(d[0]) < 0.9 else np.cross(d, [0.0, 1.0, 0.0])
+    z /= np.linalg.norm(z)
+    e = np.cross(z, d)
+    # A runs forward against its boundary half-edges, B along them (see the module's notes)
+    A = A_loop[::-1]
+    B0 = B_loop
+    PA = W[A]
+    tA = _arc_params(PA)
+    nring = max(len(A_loop), len(B_loop))
+    theta = np.arange(nring) / nring
+    offA = _sample_loop(PA, theta) - p
+    xa = np.column_stack([offA @ d, offA @ e])
+    # B's start: the cyclic shift with the least twist (d-component mirrored across the arch)
+    best = None
+    for shift in range(len(B0)):
+        Bs = np.roll(B0, -shift)
+        offB = _sample_loop(W[Bs], theta) - q
+        xb = np.column_stack([-(offB @ d), offB @ e])
+        cost = float(((xa - xb) ** 2).sum())
+        if best is None or cost < best[0]:
+            best = (cost, Bs, xb)
+    _, B, xb = best
+    tB = _arc_params(W[B])
+    height = L / 2 + 2 * r
+    length = np.pi * (L / 2 + height) / 2
+    rings = int(np.clip(round(length / h), 3, 80))
+    verts, faces = [W], []
+    nV = len(W)
+    prev, tprev = A, tA
+    for j in range(1, rings + 1):
+        t = j / (rings + 1)
+        C = p + chord / 2 - (L / 2) * d * np.cos(np.pi * t) + height * z * np.sin(np.pi * t)
+        Nt = d * np.cos(np.pi * t) - z * np.sin(np.pi * t)
+        x = (1 - t) * xa + t * xb
+        P = C + x[:, :1] * Nt + x[:, 1:] * e
+        idx = nV + np.arange(nring)
+        nV += nring
+        verts.append(P)
+        faces += _zipper(prev, tprev, idx, theta)
+        prev, tprev = idx, theta
+    faces += _zipper(prev, tprev, B, tB)
+    return np.vstack(verts), np.vstack([H, np.asarray(faces, dtype=np.int64)])
+
+
+def topology(
+    V: np.ndarray, F: np.ndarray, strength: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Change the genus: close a handle (genus ≥ 1) or open a tunnel (genus 0).
+
+    Parameters
+    ----------
+    V : (n, 3) float array
+    F : (m, 3) int array
+    strength : int
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    V2, F2 : arrays
+        β changed by ∓2.
+    """
+    info = _facts(*_arrays(V, F)).info
+    if info.genus:
+        return close_handle(V, F, strength, rng)
+    return open_tunnel(V, F, strength, rng)
+
+
+TRANSFORM_FUNCTIONS: dict[str, Callable] = {
+    "isometry": isometry,
+    "remesh": remesh,
+    "noise": noise,
+    "shot_noise": shot_noise,
+    "scale": scale,
+    "local_scale": local_scale,
+    "holes": holes,
+    "topology": topology,
+}
+
+
+def apply(
+    name: str, V: np.ndarray, F: np.ndarray, strength: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Apply the transformation ``name`` (one of :data:`TRANSFORMS`)."""
+    if name not in TRANSFORM_FUNCTIONS:
+        raise ValueError(f"unknown transformation {name!r}; choose from {', '.join(TRANSFORMS)}")
+    return TRANSFORM_FUNCTIONS[name](V, F, strength, rng)
