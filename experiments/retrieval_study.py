@@ -139,21 +139,93 @@ def descriptors_from_index(shapes: pd.DataFrame, spectra: pd.DataFrame, k: int) 
 # ---------------------------------------------------------------------------------------------
 
 
+RULES = ("beta", "tolerant")
+
+
 def rankings(
-    X: list[np.ndarray], beta: np.ndarray, labels: list, metric: str, queries: np.ndarray
+    X: list[np.ndarray],
+    beta: np.ndarray,
+    labels: list,
+    metric: str,
+    queries: np.ndarray,
+    rule: str = "beta",
 ) -> list[list]:
-    """Leave-one-out ranked label lists of ``queries`` under the β rule."""
+    """Leave-one-out ranked label lists of ``queries``.
+
+    Parameters
+    ----------
+    X : list of (d,) arrays
+        Descriptors; every one starts with the trivial block (the shortest length).
+    beta : (n,) int array
+    labels : list
+    metric : {"euclidean", "log"}
+    queries : (q,) int array
+    rule : {"beta", "tolerant"}
+        ``beta``: the β rule of :class:`retrieval.search.ShapeIndex` (same-β shapes first,
+        by the full descriptor; then the others by the trivial block). ``tolerant``: one
+        ranking of all shapes (:func:`tolerant_distances`), so that a query whose β differs
+        from its class's can still find it first.
+    """
     from threadpoolctl import threadpool_limits
 
     from retrieval.search import ShapeIndex
 
+    if rule not in RULES:
+        raise ValueError(f"unknown ranking rule {rule!r}; choose from {', '.join(RULES)}")
+    labels = list(labels)
     out = []
+    if rule == "tolerant":
+        D = tolerant_distances(X, beta, metric, queries)
+        for i, d in zip(queries, D, strict=True):
+            d[int(i)] = np.inf
+            order = np.argsort(d, kind="stable")[:-1]
+            out.append([labels[j] for j in order])
+        return out
     # sklearn's OpenMP distance reduction costs ~50 ms per tiny query on busy cores otherwise
     with threadpool_limits(1):
         index = ShapeIndex(metric=metric, group_by_beta=True).fit(X, beta)
         for i in queries:
             nb = index.rank(X[i], int(beta[i]), exclude=int(i))
             out.append([labels[j] for j in nb.indices])
+    return out
+
+
+def tolerant_distances(
+    X: list[np.ndarray], beta: np.ndarray, metric: str, queries: np.ndarray
+) -> np.ndarray:
+    """Distances of the β-tolerant rule: every query against every shape, in one scale.
+
+    To a shape of the query's β the distance is the RMS distance of the full descriptors
+    (Euclidean distance of the ``metric``-transformed values divided by the square root of
+    their number); to a shape of another β, where the bundle blocks do not correspond, the RMS
+    distance of the trivial blocks (the common prefix, as in the β rule). Per-value distances
+    put both on the same scale, so a same-β shape is neither favoured nor penalized for having
+    more values. The rule looks at β only, never at a label; for descriptors of one length
+    (trivial, baseline, heat trace) it is the plain ranking over all shapes.
+
+    Returns
+    -------
+    (q, n) array
+    """
+    from descriptors.shape_dna import transform
+
+    beta = np.asarray(beta, dtype=np.int64)
+    full = [transform(np.asarray(x, dtype=np.float64).ravel(), metric) for x in X]
+    k = min(len(f) for f in full)
+    common = np.vstack([f[:k] for f in full]) / np.sqrt(k)
+    groups = {}
+    for b in np.unique(beta):
+        idx = np.flatnonzero(beta == b)
+        lengths = {len(full[j]) for j in idx}
+        if len(lengths) > 1:
+            raise ValueError(f"descriptors of beta {b} have different lengths")
+        groups[int(b)] = (idx, np.vstack([full[j] for j in idx]) / np.sqrt(lengths.pop()))
+    out = np.empty((len(queries), len(full)))
+    for row, i in enumerate(np.asarray(queries, dtype=np.int64)):
+        d = np.linalg.norm(common - common[i], axis=1)
+        idx, G = groups[int(beta[i])]
+        d[idx] = np.linalg.norm(G - full[i] / np.sqrt(G.shape[1]), axis=1)
+        out[row] = d
     return out
 
 
@@ -168,7 +240,14 @@ def folds(labels: list, seed: int = 0) -> np.ndarray:
     return f
 
 
-def cross_validated(candidates: dict, beta: np.ndarray, labels: list, seed: int = 0) -> dict:
+def cross_validated(
+    candidates: dict,
+    beta: np.ndarray,
+    labels: list,
+    seed: int = 0,
+    queries: np.ndarray | None = None,
+    rule: str = "beta",
+) -> dict:
     """2-fold cross-validation of (k, distance) for one descriptor.
 
     Parameters
@@ -178,36 +257,42 @@ def cross_validated(candidates: dict, beta: np.ndarray, labels: list, seed: int 
     beta : (n,) int array
     labels : list of str
     seed : int
+    queries : (q,) int array, optional
+        The shapes that are queries (default: all); the others are only searched. The folds
+        split the queries, class-stratified.
+    rule : {"beta", "tolerant"}
+        Ranking rule (:func:`rankings`).
 
     Returns
     -------
     dict
-        ``per_query`` (DataFrame of the pooled held-out per-query measures), ``curves``
-        ((q, 21) interpolated precision), ``selected`` (per fold), ``grid`` (mAP of every
-        candidate on all queries, for the record).
+        ``per_query`` (DataFrame of the pooled held-out per-query measures, column ``query``
+        the shape's position), ``curves`` ((q, 21) interpolated precision), ``selected`` (per
+        fold), ``grid`` (mAP of every candidate on all queries, for the record).
     """
     from retrieval.evaluate import interpolated_precision
 
-    f = folds(labels, seed)
     labels = list(labels)
+    qall = np.arange(len(labels)) if queries is None else np.asarray(queries, dtype=np.int64)
+    f = folds([labels[i] for i in qall], seed)
     grid = {}
     per_fold_scores = {0: {}, 1: {}}
     for key, X in candidates.items():
         k, metric = key
-        ranked = rankings(X, beta, labels, metric, np.arange(len(labels)))
-        ev = evaluate_rankings(ranked, labels, labels)
+        ranked = rankings(X, beta, labels, metric, qall, rule)
+        ev = evaluate_rankings(ranked, labels, [labels[i] for i in qall])
         ap = ev.per_query["mAP"].to_numpy()
         grid[f"k={k},{metric}"] = float(ap.mean())
         for fold in (0, 1):
             per_fold_scores[fold][key] = float(ap[f == fold].mean())
     rows, curves, selected = [], [], {}
+    counts = pd.Series(labels).value_counts()
     for held in (0, 1):
         train = 1 - held
         best = max(per_fold_scores[train], key=per_fold_scores[train].get)
         selected[f"fold{held}"] = {"k": best[0], "metric": best[1]}
-        q = np.flatnonzero(f == held)
-        ranked = rankings(candidates[best], beta, labels, best[1], q)
-        counts = pd.Series(labels).value_counts()
+        q = qall[f == held]
+        ranked = rankings(candidates[best], beta, labels, best[1], q, rule)
         for i, r in zip(q, ranked, strict=False):
             rel = np.asarray([x == labels[i] for x in r], dtype=bool)
             curves.append(interpolated_precision(rel, int(counts[labels[i]]) - 1))
@@ -216,7 +301,7 @@ def cross_validated(candidates: dict, beta: np.ndarray, labels: list, seed: int 
         pq["query"] = q
         rows.append(pq)
     per_query = pd.concat(rows, ignore_index=True).sort_values("query").reset_index(drop=True)
-    order = np.argsort(np.concatenate([np.flatnonzero(f == 0), np.flatnonzero(f == 1)]))
+    order = np.argsort(np.concatenate([qall[f == 0], qall[f == 1]]), kind="stable")
     return {
         "per_query": per_query,
         "curves": np.asarray(curves)[order],

@@ -153,6 +153,50 @@ def test_bootstrap_interval_contains_the_mean_and_shrinks():
     assert HI - LO < (hi - lo) / 3
 
 
+def test_tolerant_rule_compares_per_value_and_across_beta():
+    from experiments.retrieval_study import rankings, tolerant_distances
+
+    k = 3
+    X = [
+        np.array([1.0, 2.0, 3.0]),  # beta 0
+        np.array([1.0, 2.0, 3.5]),  # beta 0
+        np.array([1.0, 2.0, 3.0, 9.0, 9.0, 9.0]),  # beta 1: same trivial block as shape 0
+        np.array([1.0, 2.0, 3.2, 4.0, 4.0, 4.0]),  # beta 1
+    ]
+    beta = np.array([0, 0, 1, 1])
+    D = tolerant_distances(X, beta, "euclidean", np.arange(4))
+    assert D[0, 1] == pytest.approx(0.5 / np.sqrt(k))  # same beta: full, per value
+    assert D[0, 2] == pytest.approx(0.0)  # other beta: trivial blocks only
+    assert D[2, 3] == pytest.approx(np.linalg.norm(X[2] - X[3]) / np.sqrt(2 * k))
+    assert np.allclose(D, D.T)
+    labels = ["a", "b", "a", "b"]
+    ranked = rankings(X, beta, labels, "euclidean", np.arange(4), rule="tolerant")
+    assert ranked[0] == ["a", "b", "b"]  # shape 2 (other beta) first, the query left out
+    # the beta rule puts the same-beta shape first instead
+    assert rankings(X, beta, labels, "euclidean", np.arange(1))[0][0] == "b"
+    # descriptors of one length: the plain ranking over all shapes
+    T = [x[:k] for x in X]
+    Dt = tolerant_distances(T, beta, "log", np.arange(4))
+    L = np.log(np.vstack(T))
+    assert np.allclose(Dt, np.linalg.norm(L[:, None] - L[None], axis=2) / np.sqrt(k))
+    with pytest.raises(ValueError, match="rule"):
+        rankings(X, beta, labels, "euclidean", np.arange(1), rule="nearest")
+
+
+def test_cross_validation_on_a_subset_of_queries():
+    from experiments.retrieval_study import cross_validated
+
+    rng = np.random.default_rng(0)
+    labels = [c for c in "abc" for _ in range(6)]
+    centre = {"a": 1.0, "b": 2.0, "c": 3.0}
+    X = [centre[c] + 0.05 * rng.standard_normal(4) for c in labels]
+    queries = np.array([i for i in range(len(labels)) if i % 6])  # member 0 of each: database
+    res = cross_validated({(4, "euclidean"): X}, np.zeros(18, int), labels, queries=queries)
+    assert res["per_query"]["query"].tolist() == queries.tolist()
+    assert len(res["curves"]) == len(queries)
+    assert res["per_query"]["mAP"].min() == 1.0
+
+
 def test_experiment_cli_rejects_bad_options(tmp_path, capsys):
     assert cli_main(["experiment", "deformation", "--out", str(tmp_path), "--frames", "1"]) == 1
     assert capsys.readouterr().err.startswith("error: ")

@@ -4,7 +4,8 @@ NAME is one of ``deformation`` (seed §4.1.3, Fig. 6), ``holonomy-sweep`` (the d
 of flat U(1) bundles as the holonomy phase around the thickened tube runs over [0, ½]),
 ``fisher`` (a Fisher-weighted combination of all bundles' eigenvalues, scored on held-out noise
 draws and remeshings), ``figures`` (Figs. 5, 7, 8, 9 and the validation table), ``retrieval``
-(the retrieval study) and ``dataset`` (write the generated labelled dataset only). Progress goes
+(the retrieval study), ``robustness`` (the SHREC 2010-style robustness benchmark on the real
+meshes) and ``dataset`` (write the generated labelled dataset only). Progress goes
 to stderr; every number is written next to its figure.
 """
 
@@ -13,7 +14,15 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-NAMES = ("deformation", "holonomy-sweep", "fisher", "figures", "retrieval", "dataset")
+NAMES = (
+    "deformation",
+    "holonomy-sweep",
+    "fisher",
+    "figures",
+    "retrieval",
+    "robustness",
+    "dataset",
+)
 
 
 def register(sub) -> None:
@@ -26,7 +35,8 @@ def register(sub) -> None:
         "thickened tube runs over [0, 1/2]; fisher: the SNR of a Fisher-weighted combination of "
         "all bundles' eigenvalues on held-out draws; figures: the paper's figures and the "
         "validation table; retrieval: baseline vs trivial vs multi-bundle Shape-DNA on a generated "
-        "dataset; dataset: write the dataset.",
+        "dataset; robustness: retrieval of transformed real meshes (bending, remeshing, noise, "
+        "scaling, holes, topology changes) per transformation; dataset: write the dataset.",
     )
     p.add_argument("name", choices=NAMES, help="which experiment")
     p.add_argument("--out", required=True, help="output folder")
@@ -47,7 +57,12 @@ def register(sub) -> None:
         action="store_true",
         help="generated surfaces only: do not use the real meshes of data/meshes",
     )
-    p.add_argument("--jobs", type=int, default=2, help="retrieval: indexing processes (default 2)")
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=2,
+        help="retrieval, robustness: indexing processes (default 2)",
+    )
     p.add_argument("--seed", type=int, default=0, help="dataset seed (default 0)")
     p.set_defaults(func=run)
 
@@ -84,6 +99,10 @@ def run(args) -> int:
         from experiments.retrieval_study import main
 
         main(out, quick=args.quick, jobs=args.jobs, seed=args.seed, shared=not args.no_shared)
+    elif args.name == "robustness":
+        from experiments.shrec_robustness import main
+
+        main(out, quick=args.quick, jobs=args.jobs, seed=args.seed)
     else:
         from experiments.datasets import write_dataset
 
