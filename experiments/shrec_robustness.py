@@ -23,7 +23,10 @@ bundles beyond), and ``hks``: the area-averaged heat kernel signature, i.e. the 
 ``Σ_{i=1..k} e^{-t λ_i}`` of the area-normalized trivial eigenvalues (λ_0 dropped) at
 :data:`HKS_TIMES` log-spaced times from ``4 ln 10 / (4π k)`` to ``4 ln 10 / (4π)`` (the
 Sun–Ovsjanikov–Guibas range for Weyl-law eigenvalues ``λ_i ≈ 4π i`` of a unit-area surface; fixed
-times, the same for every shape). Each descriptor gets its own k ∈ K_GRID and distance by the
+times, the same for every shape). ``hks-bundle``: that heat trace followed, for β ≥ 1, by the
+mean heat trace of the nontrivial bundles the index solved (first k eigenvalues each, λ_0
+kept: it is positive), :func:`bundle_heat_traces`; like the pooled form, it does not depend on
+the choice of generators. Each descriptor gets its own k ∈ K_GRID and distance by the
 study's 2-fold cross-validation over the queries (:func:`~experiments.retrieval_study.
 cross_validated`), and 95 % bootstrap intervals over the queries (per transformation).
 
@@ -64,13 +67,14 @@ from experiments.transforms import STRENGTHS, TRANSFORMS
 
 log = logging.getLogger(__name__)
 
-DESCRIPTORS = ("baseline", "trivial", "pooled", "ranked", "hks")
+DESCRIPTORS = ("baseline", "trivial", "pooled", "ranked", "hks", "hks-bundle")
 HKS_TIMES = 16
 SOG = 4.0 * np.log(10.0)
 DIFFERENCES = (
     ("pooled", "trivial"),
     ("ranked", "trivial"),
     ("hks", "trivial"),
+    ("hks-bundle", "hks"),
     ("trivial", "baseline"),
 )
 MAIN_RULE = "tolerant"
@@ -266,6 +270,32 @@ def hks_descriptor(trivial: np.ndarray, k: int, n: int = HKS_TIMES) -> np.ndarra
     return heat_trace(np.asarray(trivial, dtype=float)[:k], hks_times(k, n))
 
 
+def bundle_heat_traces(
+    shapes: pd.DataFrame, spectra: pd.DataFrame, k: int, n: int = HKS_TIMES
+) -> list[np.ndarray | None]:
+    """Mean heat trace of the nontrivial bundles (first k area-normalized eigenvalues each).
+
+    One (n,) array per shape in ``shapes`` order, ``None`` where the shape has no nontrivial
+    bundle (β = 0). The mean runs over the bundles the index solved: all 2^β − 1 nontrivial
+    ones up to the cap, the lowest-8 beyond.
+    """
+    from descriptors.heat import heat_trace
+
+    t = hks_times(k, n)
+    groups = dict(tuple(spectra.groupby("shape", sort=False)))
+    out = []
+    for rec in shapes.itertuples(index=False):
+        g = groups[rec.id].sort_values(["chi", "i"])
+        triv = "0" * int(rec.beta)
+        traces = [
+            heat_trace(gg["eigenvalue"].to_numpy()[:k] * float(rec.area), t)
+            for c, gg in g.groupby("chi", sort=True)
+            if c != triv
+        ]
+        out.append(np.mean(traces, axis=0) if traces else None)
+    return out
+
+
 def candidates(shapes: pd.DataFrame, spectra: pd.DataFrame, base: list, kgrid: list[int]) -> dict:
     """``descriptor -> {(k, metric): list of arrays}`` for every shape of ``shapes``."""
     ours = {k: descriptors_from_index(shapes, spectra, k) for k in kgrid}
@@ -273,9 +303,13 @@ def candidates(shapes: pd.DataFrame, spectra: pd.DataFrame, base: list, kgrid: l
     for k in kgrid:
         bl = [lam[1 : k + 1] * area for lam, area in base]
         hk = [hks_descriptor(t, k) for t in ours[k]["trivial"]]
+        # the trivial heat trace, then (β ≥ 1) the nontrivial bundles' mean heat trace
+        nt = bundle_heat_traces(shapes, spectra, k)
+        hb = [h if b is None else np.concatenate([h, b]) for h, b in zip(hk, nt, strict=True)]
         for m in DISTANCES:
             out["baseline"][(k, m)] = bl
             out["hks"][(k, m)] = hk
+            out["hks-bundle"][(k, m)] = hb
             for d in ("trivial", "pooled", "ranked"):
                 out[d][(k, m)] = ours[k][d]
     return out
@@ -453,6 +487,7 @@ COLORS = {
     "pooled": "tab:red",
     "ranked": "tab:orange",
     "hks": "tab:green",
+    "hks-bundle": "tab:purple",
 }
 
 
@@ -568,7 +603,16 @@ def run_benchmark(
     table, diffs = summarize(per_query, seed=seed)
     effect = rule_effect(per_query, seed=seed)
     t_eval = time.perf_counter() - t3
-    per_query.to_csv(out / "robustness.csv", index=False, float_format="%.6g")
+    # the shape is named by label, transformation and strength (its file: DIR/dataset)
+    per_query.drop(columns=["id"]).to_csv(out / "robustness.csv", index=False, float_format="%.4g")
+    per_strength = (
+        per_query.groupby(["rule", "transformation", "strength", "descriptor"], sort=False)[
+            list(MEASURES)
+        ]
+        .mean()
+        .reset_index()
+        .to_dict("records")
+    )
     transformations = [t for t in config.transforms if (meta["transformation"] == t).any()]
     forms = meta.groupby("label")["form"].agg(lambda s: sorted(set(s))).to_dict()
     doc = {
@@ -581,6 +625,7 @@ def run_benchmark(
         "table": table,
         "differences": diffs,
         "rule_effect": effect,
+        "per_strength": per_strength,
         "selected": selected,
         "base_set": [
             {
