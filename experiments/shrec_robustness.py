@@ -219,7 +219,10 @@ def write_dataset(
                     continue
                 rel = f"{label}/{label}_{name}_{s}.off"
                 _write(out / rel, W, G)
-                rows.append(_record(rel, label, name, s, W, G))
+                rec = _record(rel, label, name, s, W, G)
+                if name == "isometry":  # how isometric the bending is: edge lengths kept
+                    rec["edge_stretch"] = edge_stretch(V, F, W)
+                rows.append(rec)
         say(f"robustness: dataset {label} written ({len(V)} vertices)")
     records = pd.DataFrame(rows)
     manifest = out / "manifest.csv"
@@ -236,6 +239,29 @@ def write_dataset(
                 }
             )
     return manifest, records, failures
+
+
+def edge_stretch(V: np.ndarray, F: np.ndarray, W: np.ndarray) -> float:
+    """Median relative change of the edge lengths when the positions ``V`` become ``W``."""
+    import igl
+
+    L0 = igl.edge_lengths(V, F)
+    return float(np.median(np.abs(igl.edge_lengths(W, F) / L0 - 1)))
+
+
+def scale_invariance(meta: pd.DataFrame, cands: dict, k: int) -> dict:
+    """Largest relative difference of a descriptor between a base and its scaled copies."""
+    out = {}
+    for d in ("baseline", "trivial"):
+        X = cands[d][(k, "euclidean")]
+        worst = 0.0
+        for _, g in meta.groupby("label"):
+            base = g.index[g["transformation"] == "base"]
+            for j in g.index[g["transformation"] == "scale"]:
+                ref = X[base[0]]
+                worst = max(worst, float(np.max(np.abs(X[j] - ref) / np.abs(ref))))
+        out[d] = worst
+    return out
 
 
 def _record(rel, label, name, s, V, F) -> dict:
@@ -600,6 +626,7 @@ def run_benchmark(
     cands = candidates(shapes, spectra, base, kgrid)
     say("robustness: cross-validating and ranking")
     per_query, selected = evaluate(meta, cands, seed=seed)
+    invariance = scale_invariance(meta, cands, kgrid[-1])
     table, diffs = summarize(per_query, seed=seed)
     effect = rule_effect(per_query, seed=seed)
     t_eval = time.perf_counter() - t3
@@ -619,13 +646,19 @@ def run_benchmark(
         "bases": int(meta["label"].nunique()),
         "shapes": int(len(meta)),
         "queries": int((meta["transformation"] != "base").sum()),
-        "rules": list(RULES),
+        "rules": [MAIN_RULE, *(r for r in RULES if r != MAIN_RULE)],
         "main_rule": MAIN_RULE,
         "transformations": transformations,
         "table": table,
         "differences": diffs,
         "rule_effect": effect,
         "per_strength": per_strength,
+        "per_base": per_query.groupby(["rule", "label", "descriptor"], sort=False)[list(MEASURES)]
+        .mean()
+        .reset_index()
+        .to_dict("records"),
+        "scale_max_rel_diff": invariance,
+        "isometry_edge_stretch": _stretch(records),
         "selected": selected,
         "base_set": [
             {
@@ -684,6 +717,14 @@ def run_benchmark(
         },
     )
     return doc
+
+
+def _stretch(records: pd.DataFrame) -> dict:
+    """Median and largest (over bases) edge stretch of the bending at each strength."""
+    if "edge_stretch" not in records:
+        return {}
+    g = records.dropna(subset=["edge_stretch"]).groupby("strength")["edge_stretch"]
+    return {str(s): {"median": float(v.median()), "max": float(v.max())} for s, v in g}
 
 
 def main(

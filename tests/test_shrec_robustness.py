@@ -62,6 +62,14 @@ def test_topology_queries_changed_beta_and_scaling_did_not(tiny_run):
     assert not pq[pq["transformation"].isin(["scale", "noise", "remesh"])]["beta_changed"].any()
 
 
+def test_tiny_run_measures_scale_invariance_and_bending_stretch(tiny_run):
+    doc = json.loads((tiny_run / "robustness.json").read_text())
+    assert doc["scale_max_rel_diff"]["trivial"] < 1e-8
+    assert doc["scale_max_rel_diff"]["baseline"] < 1e-6
+    stretch = doc["isometry_edge_stretch"]
+    assert set(stretch) == {"1", "2"} and all(v["max"] < 0.05 for v in stretch.values())
+
+
 def test_heat_trace_descriptor_is_positive_decreasing_and_scale_free():
     lam = 4 * np.pi * np.arange(1, 11, dtype=float)
     h = S.hks_descriptor(lam, 10)
