@@ -115,8 +115,8 @@ FULL = Config(
         "spot.obj",
     ),
     notes={
-        "wallplate.obj": "left out: beta 48; its lowest-8 search costs about a minute per shape "
-        "at this size, 41 shapes would double the run",
+        "wallplate.obj": "left out: beta 48; its base takes 49 s to index at 2454 vertices "
+        "(lowest-8 search and solves, one core), 41 shapes would about triple the run",
     },
 )
 QUICK = Config(
@@ -517,19 +517,24 @@ COLORS = {
 }
 
 
+PLOTTED_DIFFERENCES = ("pooled-trivial", "ranked-trivial", "hks-bundle-hks")
+
+
 def plot(doc: dict, path: Path) -> None:
-    """NN and mAP per transformation and descriptor, with intervals, for each rule."""
+    """NN and mAP per transformation and descriptor for each rule; paired bundle differences."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     table = pd.DataFrame(doc["table"])
+    diffs = pd.DataFrame(doc["differences"])
     groups = [*doc["transformations"], "all", "beta changed"]
     groups = [g for g in groups if (table["queries"] == g).any()]
+    labels = [g.replace("_", " ") for g in groups]
     rules = doc["rules"]
     fig, axes = plt.subplots(
-        len(rules), 2, figsize=(15, 3.6 * len(rules) + 0.6), dpi=100, squeeze=False
+        len(rules) + 1, 2, figsize=(15, 3.6 * (len(rules) + 1) + 0.6), dpi=100, squeeze=False
     )
     w = 0.8 / len(DESCRIPTORS)
     x = np.arange(len(groups))
@@ -551,11 +556,40 @@ def plot(doc: dict, path: Path) -> None:
                     label=d,
                     error_kw={"elinewidth": 0.8},
                 )
-            ax.set_xticks(x, [g.replace("_", " ") for g in groups], rotation=30, ha="right")
+            ax.set_xticks(x, labels, rotation=30, ha="right")
             ax.set_ylim(0, 1.05)
             ax.grid(alpha=0.3, axis="y")
             ax.set_ylabel(f"{m} (95 % CI)")
             ax.set_title(f"{m}, {rule} rule", fontsize=10)
+    # last row: where bundles help (> 0) and hurt (< 0), mAP paired differences, both rules
+    dcolors = {"pooled-trivial": "tab:red", "ranked-trivial": "tab:orange"}
+    dcolors["hks-bundle-hks"] = "tab:purple"
+    wd = 0.8 / len(PLOTTED_DIFFERENCES)
+    for j, rule in enumerate(rules):
+        ax = axes[-1, j]
+        t = diffs[diffs["rule"] == rule]
+        for n, name in enumerate(PLOTTED_DIFFERENCES):
+            g = t[t["difference"] == name].set_index("queries").reindex(groups)
+            mean = g["mAP"].to_numpy()
+            err = [mean - g["mAP_lo"].to_numpy(), g["mAP_hi"].to_numpy() - mean]
+            ax.bar(
+                x + (n - (len(PLOTTED_DIFFERENCES) - 1) / 2) * wd,
+                mean,
+                wd,
+                yerr=err,
+                capsize=1.5,
+                color=dcolors[name],
+                label=name,
+                error_kw={"elinewidth": 0.8},
+            )
+        ax.axhline(0, color="k", lw=0.8)
+        ax.set_xticks(x, labels, rotation=30, ha="right")
+        ax.grid(alpha=0.3, axis="y")
+        ax.set_ylabel("mAP difference (95 % CI)")
+        ax.set_title(f"paired mAP differences, {rule} rule (> 0: bundles help)", fontsize=10)
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(lo, hi + 0.3 * (hi - lo))  # room for the legend above the bars
+        ax.legend(fontsize=8, loc="upper left", ncol=len(PLOTTED_DIFFERENCES))
     handles, names = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, names, loc="upper right", ncol=len(DESCRIPTORS), fontsize=9)
     fig.suptitle(

@@ -10,8 +10,8 @@ Transformations (:data:`TRANSFORMS`)
 ------------------------------------
 ``isometry``
     Near-isometric bending: libigl ARAP with two handle regions (the 4 % of vertices at each
-    end of the principal axis); one is held, the other is rotated rigidly about the shape's
-    centre by ``12° × strength``, and ARAP moves the rest.
+    end of the principal axis); one is held, the other is rotated rigidly about the held
+    one's centroid by ``12° × strength``, and ARAP moves the rest.
 ``remesh``
     Midpoint subdivision, a tangential jitter and edge-collapse decimation
     (:func:`experiments.shapes.remesh`) to ``REMESH_FRACTIONS[strength - 1]`` of the face
@@ -191,7 +191,8 @@ def isometry(
     V : (n, 3) float array
     F : (m, 3) int array
     strength : int
-        1..5: the far handle turns by ``BEND_DEGREES × strength`` about the centre.
+        1..5: the far handle turns by ``BEND_DEGREES × strength`` about the held handle's
+        centroid.
     rng : numpy.random.Generator
         Chooses the end of the principal axis that moves and the sense of the bend.
 
