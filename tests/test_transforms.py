@@ -10,6 +10,7 @@ import pytest
 
 from descriptors.mesh_io import read_mesh
 from descriptors.spectra import prepare, solve_bundles
+from experiments import surgery
 from experiments import transforms as T
 from experiments.shapes import sphere, torus_of_revolution
 from tests.conftest import shared_mesh
@@ -165,11 +166,11 @@ def test_topology_closes_a_handle_or_opens_a_tunnel(torus, ball, eight_hole):
 
 def test_close_handle_refuses_a_sphere(ball):
     with pytest.raises(T.TransformError, match="genus"):
-        T.close_handle(*ball, 1, np.random.default_rng(0))
+        surgery.close_handle(*ball, 1, np.random.default_rng(0))
 
 
 def test_simple_cycle_removes_the_tail_of_a_lasso():
     # root 0, tail 0-1-2, cycle 2-3-4-5, back along the tail
     walk = np.array([0, 1, 2, 3, 4, 5, 2, 1])
-    assert sorted(T._simple_cycle(walk).tolist()) == [2, 3, 4, 5]
-    assert T._simple_cycle(np.array([0, 1, 0])) is None
+    assert sorted(surgery._simple_cycle(walk).tolist()) == [2, 3, 4, 5]
+    assert surgery._simple_cycle(np.array([0, 1, 0])) is None
