@@ -113,6 +113,13 @@ def column_dots(W: np.ndarray, V: np.ndarray) -> np.ndarray:
     return np.einsum("ij,ij->j", W, V)
 
 
+def take_columns(X: np.ndarray, order: np.ndarray) -> np.ndarray:
+    """``X[:, order]``, without the copy (40 MB at n = 100k, k = 50) when ``order`` keeps them."""
+    if np.array_equal(order, np.arange(X.shape[1])):
+        return X
+    return X[:, order]
+
+
 def _subtract(W: np.ndarray, Q: np.ndarray, h: np.ndarray) -> None:
     """``W −= Q h`` in place, as ``(hᵀ Qᵀ)ᵀ``: 1.8× faster than ``Q @ h`` here (7.0 vs 12.7 ms)."""
     W -= (h.T @ Q.T).T
@@ -333,7 +340,7 @@ def block_krylov_schur(
             X = np.hstack([Q[:, :nl], (Y[:, :ka].T @ Q[:, nl:ndone].T).T])
             th = np.concatenate([np.diag(G)[:nl].real, theta[:ka]])
             order = np.argsort(-np.abs(th), kind="stable")
-            return th[order], X[:, order], steps
+            return th[order], take_columns(X, order), steps
         if steps >= maxiter:
             raise KrylovError(
                 f"block eigensolver converged {nl + nconv} of {k} eigenpairs in {steps} block "
