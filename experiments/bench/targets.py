@@ -10,7 +10,9 @@ LaPy and bundledna alternate. Cases:
 - all 16 bundles of the 89k-vertex genus-2 mesh (``eight.off`` subdivided twice) on all
   cores (``workers=None``, what ``--jobs`` defaults to), against one LaPy trivial run, with
   the peak memory of every worker;
-- one flat U(1) spectrum against one real bundle on a 20k torus (solve time only);
+- one flat U(1) spectrum against one real bundle on a 20k torus (solve time only; the
+  generators' oriented crossings, per mesh like the real bundles' transition sets, are counted
+  with prepare);
 - P2 and P3 (trivial, k = 50) on a 22k-vertex genus-2 mesh, default solver vs ARPACK path.
 
 Phases: read (parsing the file), prepare (validation, topology, generators, FE space),
