@@ -68,9 +68,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from descriptors.workers import retain_freed_memory
+    from descriptors.workers import retain_freed_memory, skip_hugepage_advice
 
     retain_freed_memory()  # bundle after bundle reuses the same memory (see there)
+    skip_hugepage_advice()  # no compaction stall on the first touch of large arrays
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

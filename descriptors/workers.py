@@ -108,6 +108,38 @@ def retain_freed_memory() -> bool:
     return bool(mallopt(M_MMAP_MAX, 0)) and bool(mallopt(M_TRIM_THRESHOLD, 2**31 - 1))
 
 
+def skip_hugepage_advice() -> bool:
+    """Stop numpy from asking for transparent huge pages on its large arrays.
+
+    numpy advises ``MADV_HUGEPAGE`` on every array of 4 MiB or more. Where the kernel then
+    compacts memory on the fault to find a huge page (``defrag`` set to ``madvise``, the
+    common default, as on this project's machines), the first touch of a new array stalls:
+    writing the 100k-vertex sphere's Krylov basis block by block took 4 ms per 3.2 MB block
+    instead of 0.3 ms, and over five alternating whole runs of that sphere the eigensolver's
+    dense work was 0.1 s (5 %) shorter without the advice (1.80-1.95 vs 1.94-2.16 s,
+    measured). Called in the command line's process (forked workers inherit it), never on a
+    library user's behalf.
+
+    Returns
+    -------
+    bool
+        Whether numpy offered the switch (a private function, looked up defensively).
+    """
+    import numpy as np
+
+    for path in ("_core.multiarray", "core.multiarray"):
+        mod = np
+        for part in path.split("."):
+            mod = getattr(mod, part, None)
+            if mod is None:
+                break
+        switch = getattr(mod, "_set_madvise_hugepage", None) if mod is not None else None
+        if switch is not None:
+            switch(False)
+            return True
+    return False
+
+
 def _init_worker(state: dict) -> None:
     import signal
 

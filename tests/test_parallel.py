@@ -309,3 +309,21 @@ print((rss() - r0) / 2**20)
         kept[mode] = float(out.stdout.split()[-1])
     assert kept["default"] < 16, kept
     assert kept["retain"] > 120, kept
+
+
+def test_hugepage_advice_is_switched_off_in_a_fresh_process():
+    import subprocess
+    import sys
+
+    script = """
+import numpy as np
+from descriptors.workers import skip_hugepage_advice
+mod = getattr(np, "_core", None) or np.core
+get = mod.multiarray._get_madvise_hugepage
+assert skip_hugepage_advice()
+assert get() is False
+print("ok")
+"""
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "ok"

@@ -58,9 +58,10 @@ def run_lapy(task) -> dict:
 def run_bundledna(task) -> dict:
     from descriptors.spectra import prepare, solve_bundles
     from descriptors.topology import TopologyError
-    from descriptors.workers import retain_freed_memory
+    from descriptors.workers import retain_freed_memory, skip_hugepage_advice
 
     retain_freed_memory()  # as the command line does
+    skip_hugepage_advice()
 
     t_read = None
     if task.get("read"):
