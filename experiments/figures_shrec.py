@@ -74,6 +74,26 @@ COLORS = {
 PLOTTED_DIFFERENCES = ("pooled-trivial", "ranked-trivial", "hks-bundle-hks")
 
 
+def _bars(ax, t: pd.DataFrame, key: str, names, measure: str, groups: list, colors: dict) -> None:
+    """One bar per group and name (the rows of ``t`` whose ``key`` is that name), with intervals."""
+    x = np.arange(len(groups))
+    w = 0.8 / len(names)
+    for n, name in enumerate(names):
+        g = t[t[key] == name].set_index("queries").reindex(groups)
+        mean = g[measure].to_numpy()
+        err = [mean - g[f"{measure}_lo"].to_numpy(), g[f"{measure}_hi"].to_numpy() - mean]
+        ax.bar(
+            x + (n - (len(names) - 1) / 2) * w,
+            mean,
+            w,
+            yerr=err,
+            capsize=1.5,
+            color=colors[name],
+            label=name,
+            error_kw={"elinewidth": 0.8},
+        )
+
+
 def plot(doc: dict, path: Path) -> None:
     """NN and mAP per transformation and descriptor for each rule; paired bundle differences."""
     import matplotlib
@@ -90,26 +110,12 @@ def plot(doc: dict, path: Path) -> None:
     fig, axes = plt.subplots(
         len(rules) + 1, 2, figsize=(15, 3.6 * (len(rules) + 1) + 0.6), dpi=100, squeeze=False
     )
-    w = 0.8 / len(DESCRIPTORS)
     x = np.arange(len(groups))
     for i, rule in enumerate(rules):
         for j, m in enumerate(MEASURES):
             ax = axes[i, j]
             t = table[table["rule"] == rule]
-            for n, d in enumerate(DESCRIPTORS):
-                g = t[t["descriptor"] == d].set_index("queries").reindex(groups)
-                mean = g[m].to_numpy()
-                err = [mean - g[f"{m}_lo"].to_numpy(), g[f"{m}_hi"].to_numpy() - mean]
-                ax.bar(
-                    x + (n - (len(DESCRIPTORS) - 1) / 2) * w,
-                    mean,
-                    w,
-                    yerr=err,
-                    capsize=1.5,
-                    color=COLORS[d],
-                    label=d,
-                    error_kw={"elinewidth": 0.8},
-                )
+            _bars(ax, t, "descriptor", DESCRIPTORS, m, groups, COLORS)
             ax.set_xticks(x, labels, rotation=30, ha="right")
             ax.set_ylim(0, 1.05)
             ax.grid(alpha=0.3, axis="y")
@@ -118,24 +124,10 @@ def plot(doc: dict, path: Path) -> None:
     # last row: where bundles help (> 0) and hurt (< 0), mAP paired differences, both rules
     dcolors = {"pooled-trivial": "tab:red", "ranked-trivial": "tab:orange"}
     dcolors["hks-bundle-hks"] = "tab:purple"
-    wd = 0.8 / len(PLOTTED_DIFFERENCES)
     for j, rule in enumerate(rules):
         ax = axes[-1, j]
         t = diffs[diffs["rule"] == rule]
-        for n, name in enumerate(PLOTTED_DIFFERENCES):
-            g = t[t["difference"] == name].set_index("queries").reindex(groups)
-            mean = g["mAP"].to_numpy()
-            err = [mean - g["mAP_lo"].to_numpy(), g["mAP_hi"].to_numpy() - mean]
-            ax.bar(
-                x + (n - (len(PLOTTED_DIFFERENCES) - 1) / 2) * wd,
-                mean,
-                wd,
-                yerr=err,
-                capsize=1.5,
-                color=dcolors[name],
-                label=name,
-                error_kw={"elinewidth": 0.8},
-            )
+        _bars(ax, t, "difference", PLOTTED_DIFFERENCES, "mAP", groups, dcolors)
         ax.axhline(0, color="k", lw=0.8)
         ax.set_xticks(x, labels, rotation=30, ha="right")
         ax.grid(alpha=0.3, axis="y")
