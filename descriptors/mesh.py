@@ -397,6 +397,27 @@ def _one_fan_each(F: np.ndarray, topo: EdgeTopology) -> bool:
     return int(np.count_nonzero(label == x)) == nv
 
 
+def edge_graph(V: np.ndarray, F: np.ndarray) -> sp.csr_matrix:
+    """Symmetric vertex graph of the mesh edges, weighted by edge length (for graph distances).
+
+    Parameters
+    ----------
+    V : (n, 3) float array
+    F : (m, 3) int array
+
+    Returns
+    -------
+    (n, n) sparse CSR matrix
+    """
+    E = np.unique(
+        np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0
+    )
+    w = np.linalg.norm(V[E[:, 0]] - V[E[:, 1]], axis=1)
+    n = len(V)
+    G = sp.coo_matrix((w, (E[:, 0], E[:, 1])), shape=(n, n))
+    return (G + G.T).tocsr()
+
+
 def edge_lengths(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     """Edge lengths per face, ``L[f, i]`` = length of the edge opposite corner ``i``.
 

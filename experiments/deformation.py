@@ -48,11 +48,11 @@ from pathlib import Path
 
 import igl
 import numpy as np
-import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
 from descriptors.bundle import holonomy, vertex_signs
+from descriptors.mesh import edge_graph
 from descriptors.spectra import BundleProblem, Spectra, load_mesh, prepare, solve_bundles
 from experiments.data import MESHES
 
@@ -117,16 +117,6 @@ def thickening_frames(
     return [V + (amount * t / (n_frames - 1)) * w[:, None] * N for t in range(n_frames)]
 
 
-def _edge_graph(V: np.ndarray, F: np.ndarray) -> sp.csr_matrix:
-    E = np.unique(
-        np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0
-    )
-    w = np.linalg.norm(V[E[:, 0]] - V[E[:, 1]], axis=1)
-    n = len(V)
-    G = sp.coo_matrix((w, (E[:, 0], E[:, 1])), shape=(n, n))
-    return (G + G.T).tocsr()
-
-
 def waypoint_loop(V: np.ndarray, F: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Closed vertex loop through the vertices nearest to ``points``, joined by shortest paths.
 
@@ -150,7 +140,7 @@ def waypoint_loop(V: np.ndarray, F: np.ndarray, points: np.ndarray) -> np.ndarra
         idx = idx[:-1]
     if len(idx) < 3:
         raise ValueError("a waypoint loop needs at least 3 distinct nearest vertices")
-    G = _edge_graph(V, F)
+    G = edge_graph(V, F)
     _, pred = dijkstra(G, directed=False, indices=idx, return_predecessors=True)
     walk: list[int] = []
     for a in range(len(idx)):

@@ -13,6 +13,7 @@ import igl
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
+from descriptors.mesh import edge_graph
 from experiments.transforms import (
     ATTEMPTS,
     TransformError,
@@ -21,7 +22,6 @@ from experiments.transforms import (
     _check_strength,
     _compact,
     _disk_faces,
-    _edge_graph,
     _facts,
     _hole_radius,
     _hop_graph,
@@ -63,15 +63,14 @@ def _cap(V: np.ndarray, F: np.ndarray, loop: np.ndarray) -> tuple[np.ndarray, np
     c = V[loop].mean(axis=0)
     ring = 0.5 * (V[loop] + c)
     m = len(loop)
-    r_idx = n + np.arange(m)
-    c_idx = n + m
-    faces = []
-    for i in range(m):
-        a, b = loop[i], loop[(i + 1) % m]
-        ra, rb = r_idx[i], r_idx[(i + 1) % m]
-        # the loop runs along its faces' half-edges (a, b): the cap uses (b, a)
-        faces += [(b, a, ra), (b, ra, rb), (rb, ra, c_idx)]
-    return np.vstack([V, ring, c]), np.vstack([F, np.asarray(faces, dtype=np.int64)])
+    a, b = np.asarray(loop, dtype=np.int64), np.roll(loop, -1).astype(np.int64)
+    ra = n + np.arange(m)
+    rb = np.roll(ra, -1)
+    c_idx = np.full(m, n + m)
+    # the loop runs along its faces' half-edges (a, b): the cap uses (b, a); per loop edge
+    # three triangles, in this order
+    faces = np.stack([np.column_stack(t) for t in ((b, a, ra), (b, ra, rb), (rb, ra, c_idx))], 1)
+    return np.vstack([V, ring, c]), np.vstack([F, faces.reshape(-1, 3)])
 
 
 def close_handle(
@@ -222,7 +221,7 @@ def open_tunnel(
     info = _facts(V, F).info
     if info.genus is None:
         raise TransformError("open_tunnel needs an orientable surface")
-    G = _edge_graph(V, F)
+    G = edge_graph(V, F)
     r = _hole_radius(V, F)
     h = mean_edge_length(V, F)
     area = float(igl.doublearea(V, F).sum() / 2)

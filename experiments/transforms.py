@@ -52,6 +52,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
+from descriptors.mesh import edge_graph
+
 TRANSFORMS = (
     "isometry",
     "remesh",
@@ -113,16 +115,6 @@ def _compact(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     remap = np.full(len(V), -1, dtype=np.int64)
     remap[used] = np.arange(len(used))
     return np.ascontiguousarray(V[used], dtype=np.float64), remap[F]
-
-
-def _edge_graph(V: np.ndarray, F: np.ndarray) -> sp.csr_matrix:
-    """Symmetric vertex graph weighted by edge length."""
-    e = np.vstack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
-    e = np.unique(np.sort(e, axis=1), axis=0)
-    w = np.linalg.norm(V[e[:, 0]] - V[e[:, 1]], axis=1)
-    n = len(V)
-    G = sp.coo_matrix((w, (e[:, 0], e[:, 1])), shape=(n, n))
-    return (G + G.T).tocsr()
 
 
 def _hop_graph(F: np.ndarray, n: int) -> sp.csr_matrix:
@@ -354,7 +346,7 @@ def local_scale(
     V, F = _arrays(V, F)
     r = LOCAL_RADIUS * float(np.linalg.norm(np.ptp(V, axis=0)))
     center = int(rng.integers(len(V)))
-    d = dijkstra(_edge_graph(V, F), indices=center, limit=r)
+    d = dijkstra(edge_graph(V, F), indices=center, limit=r)
     u = np.where(np.isfinite(d), d / r, 1.0)
     w = np.clip(1 - u**2, 0, None) ** 2
     sigma = 1.0 + LOCAL_GAIN * s
@@ -407,7 +399,7 @@ def holes(
     V, F = _arrays(V, F)
     F = oriented(F)
     before = _facts(V, F).info
-    G = _edge_graph(V, F)
+    G = edge_graph(V, F)
     r = _hole_radius(V, F)
     border = np.unique(_boundary_edges(F))
     for _ in range(ATTEMPTS):
