@@ -240,19 +240,38 @@ class _Session:
             self.c = None
 
 
-def _lower(C: sp.spmatrix) -> tuple[_Sparse, tuple]:
-    """CHOLMOD view of the lower triangle of ``C`` (CSC, sorted), and the arrays it points to."""
-    L = sp.tril(C, format="csc")
-    L.sort_indices()
-    arrays = (
-        np.ascontiguousarray(L.indptr, dtype=np.int32),
-        np.ascontiguousarray(L.indices, dtype=np.int32),
-        np.ascontiguousarray(L.data, dtype=np.float64),
-    )
-    n = L.shape[0]
-    s = _Sparse(n, n, L.nnz, arrays[0].ctypes.data, arrays[1].ctypes.data, None,
-                arrays[2].ctypes.data, None, -1, _INT, _REAL, _DOUBLE, 1, 1)  # fmt: skip
-    return s, arrays
+class Lower:
+    """The lower triangle of a symmetric sparse matrix as CHOLMOD reads it (CSC, sorted).
+
+    Made once per matrix and handed to :class:`Analyses`, :class:`Analysis` and
+    :class:`Factor`, which all accept it in place of the matrix.
+
+    Parameters
+    ----------
+    C : sparse (n, n)
+    """
+
+    def __init__(self, C: sp.spmatrix):
+        L = sp.tril(C, format="csc")
+        L.sort_indices()
+        self.n = L.shape[0]
+        self.shape = L.shape
+        self.indptr = np.ascontiguousarray(L.indptr, dtype=np.int32)
+        self.indices = np.ascontiguousarray(L.indices, dtype=np.int32)
+        self.data = np.ascontiguousarray(L.data, dtype=np.float64)
+        n = self.n
+        p, i, x = (a.ctypes.data for a in (self.indptr, self.indices, self.data))
+        # points into the arrays above, which live as long as this object
+        self.sparse = _Sparse(n, n, L.nnz, p, i, None, x, None, -1, _INT, _REAL, _DOUBLE, 1, 1)
+
+    def same_pattern(self, other: Lower) -> bool:
+        return np.array_equal(self.indptr, other.indptr) and np.array_equal(
+            self.indices, other.indices
+        )
+
+
+def _as_lower(C) -> Lower:
+    return C if isinstance(C, Lower) else Lower(C)
 
 
 class Analysis:
@@ -260,7 +279,7 @@ class Analysis:
 
     Parameters
     ----------
-    C : sparse (n, n)
+    C : sparse (n, n) or Lower
         Symmetric; its lower triangle's pattern is analyzed.
     lib : optional
         From :func:`load` (loaded when not given).
@@ -279,18 +298,15 @@ class Analysis:
             raise ImportError("CHOLMOD is not usable through cholespy's library")
         self.lib = lib
         self.session = _Session(lib)
-        A, arrays = _lower(C)
-        self.indptr, self.indices = arrays[0], arrays[1]
-        self.symbolic = lib.cholmod_analyze(ct.byref(A), ct.byref(self.session.c))
+        self.pattern = _as_lower(C)
+        self.symbolic = lib.cholmod_analyze(ct.byref(self.pattern.sparse), ct.byref(self.session.c))
         if not self.symbolic or self.session.c.status < 0:
             raise ValueError(f"CHOLMOD analysis failed (status {self.session.c.status})")
         self.lnz = float(self.session.c.lnz)
 
-    def matches(self, C: sp.spmatrix) -> bool:
-        """Whether the lower triangle of ``C`` has the analyzed pattern."""
-        L = sp.tril(C, format="csc")
-        L.sort_indices()
-        return np.array_equal(L.indptr, self.indptr) and np.array_equal(L.indices, self.indices)
+    def matches(self, C) -> bool:
+        """Whether the lower triangle of ``C`` (sparse or :class:`Lower`) has this pattern."""
+        return self.pattern.same_pattern(_as_lower(C))
 
     def __del__(self):
         lib, session = getattr(self, "lib", None), getattr(self, "session", None)
@@ -316,12 +332,13 @@ class Analyses:
     def __len__(self) -> int:
         return len(self._known)
 
-    def of(self, C: sp.spmatrix) -> Analysis:
-        """The analysis of ``C``'s pattern, made on first use."""
+    def of(self, C) -> Analysis:
+        """The analysis of the pattern of ``C`` (sparse or :class:`Lower`), made on first use."""
+        low = _as_lower(C)
         for a in self._known:
-            if a.indptr.size == C.shape[0] + 1 and a.matches(C):
+            if a.matches(low):
                 return a
-        a = Analysis(C)
+        a = Analysis(low)
         self._known.append(a)
         return a
 
@@ -331,7 +348,7 @@ class Factor:
 
     Parameters
     ----------
-    C : sparse (n, n)
+    C : sparse (n, n) or Lower
     analysis : Analysis, optional
         Of ``C``'s pattern (made here when not given).
 
@@ -343,19 +360,19 @@ class Factor:
         If ``C`` is not positive definite or CHOLMOD fails.
     """
 
-    def __init__(self, C: sp.spmatrix, analysis: Analysis | None = None):
+    def __init__(self, C, analysis: Analysis | None = None):
+        low = _as_lower(C)
         if analysis is None:
-            analysis = Analysis(C)
+            analysis = Analysis(low)
         self.analysis = analysis  # keeps the library and the symbolic factor alive
         self.lib = lib = analysis.lib
         self.session = _Session(lib)
-        self.n = C.shape[0]
+        self.n = low.n
         c = ct.byref(self.session.c)
-        A, _arrays = _lower(C)
         self.factor = lib.cholmod_copy_factor(analysis.symbolic, c)
         if not self.factor:
             raise ValueError("CHOLMOD could not copy the symbolic factor (out of memory?)")
-        lib.cholmod_factorize(ct.byref(A), self.factor, c)
+        lib.cholmod_factorize(ct.byref(low.sparse), self.factor, c)
         status = self.session.c.status
         if status == _NOT_POSDEF:
             raise ValueError("Matrix is not positive definite")

@@ -183,8 +183,8 @@ class _Factor:
         if self.embedded:
             C = real_embedding(C)
         if kind == "cholmod" and cholmod.load() is not None:
-            analysis = analyses.of(C) if analyses is not None else None
-            self._chol = cholmod.Factor(C, analysis)
+            low = cholmod.Lower(C)  # one lower triangle for the pattern check and the factor
+            self._chol = cholmod.Factor(low, analyses.of(low) if analyses is not None else None)
         else:
             if kind == "cholmod":
                 from cholespy import CholeskySolverD, MatrixType
