@@ -400,15 +400,19 @@ def _eigensolve_sparse(
     if use_block and k + 3 * block <= n:
         if X0 is None and v0 is not None:
             X0 = np.asarray(v0).reshape(n, 1)
-        Bcsr = B.tocsr()  # the block products run row-wise over several vectors
+        Bcsr = B.tocsr()  # the polishing's products with k vectors run row-wise
         locked = None if exact is None else _exact_pairs(A, Bcsr, exact, shift)
         if MostlyReal.worth_it(Bcsr):
-            Bcsr = MostlyReal(Bcsr)
+            Bcsr = Bblock = MostlyReal(Bcsr)
+        else:
+            # a block of 4 columns: scipy's CSC product is faster than its CSR product
+            # (1.69 vs 2.03 ms at n = 100k, P1 mass matrix; equal at 8 columns, slower at 16)
+            Bblock = B.tocsc() if block <= 8 else Bcsr
         try:
             while True:
                 attempts += 1
                 theta, X, _ = block_krylov_schur(
-                    Bcsr,
+                    Bblock,
                     fac.solve,
                     k,
                     block=block,

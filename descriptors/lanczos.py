@@ -19,6 +19,8 @@ Where the dense work goes, and why it is shaped this way (measured at n = 100k, 
   only when that pass removed a noticeable part of the norm (the DGKS criterion). Two full
   passes per step, as a plain block Lanczos does, cost twice as much for nothing. Every
   other step the pass leaves out the older active columns, where rounding grows slowly.
+  What the pass finds is rounding-sized, so it is subtracted through a single-precision copy
+  of the basis (half the bytes of the second read); the coefficients are found in double.
 - The basis is bounded (thick restart); converged Ritz vectors are locked at a restart, so
   the restart's basis rotation only touches the active part.
 """
@@ -56,6 +58,12 @@ _SKIP_RATIO = 200.0
 # bound the growth is too fast (two partial passes in a row diverged), and the passes stay
 # full for the rest of the run.
 _SKIP_GROWN = 1e-9
+# A pass's coefficients at most this times the column's B-norm go through the single-precision
+# basis: the product's relative error (float32, ~6e-8 per term, over at most a few hundred
+# terms) then stays below 1e-15 of the column.
+_SHADOW = 1e-9
+# Blocks with a Gram matrix better conditioned than this skip CholQR's orthogonality check.
+_CHOLQR_COND = 50.0
 
 
 class KrylovError(RuntimeError):
@@ -125,12 +133,35 @@ def _subtract(W: np.ndarray, Q: np.ndarray, h: np.ndarray) -> None:
     W -= (h.T @ Q.T).T
 
 
+def _remove(
+    W: np.ndarray, Q: np.ndarray, Q32: np.ndarray, h: np.ndarray, norms: np.ndarray
+) -> None:
+    """``W −= Q h`` for rounding-sized ``h``, through the single-precision copy of the basis.
+
+    ``h`` is what a Gram–Schmidt pass found along the basis, 1e-11 to 1e-10 of the columns'
+    B-norms ``norms``: the product then needs only about 1e-6 relative accuracy to leave
+    ``W`` exact to double precision, and reading the basis in single precision halves the
+    pass's second read (5.1 vs 9.9 ms at n = 100k, 110 columns, measured). Larger ``h``
+    (a start block, a deflated direction) goes through the double-precision basis.
+    """
+    if np.abs(h).max(initial=0.0) <= _SHADOW * norms.min(initial=np.inf):
+        W -= (h.T.astype(Q32.dtype) @ Q32.T).T
+    else:
+        _subtract(W, Q, h)
+
+
 def _chol_qr(
-    W: np.ndarray, BW: np.ndarray, B: sp.spmatrix, Q: np.ndarray, rng: np.random.Generator
+    W: np.ndarray,
+    BW: np.ndarray,
+    B: sp.spmatrix,
+    Q: np.ndarray,
+    rng: np.random.Generator,
+    out: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """B-orthonormalize the columns of ``W`` (already B-orthogonal to the columns of ``Q``).
 
-    Returns ``Wn, BWn, R`` with ``W = Wn R``. The columns are scaled to unit B-norm first, so
+    Returns ``Wn, BWn, R`` with ``W = Wn R``; ``Wn`` is written into ``out`` (an F-ordered
+    block of the basis) when given. The columns are scaled to unit B-norm first, so
     a column that is tiny next to the others (an eigenvector already in the basis, seen
     again) is still resolved. Directions that are linearly dependent on the others are
     replaced by random columns B-orthogonal to ``Q`` and to the rest (deflation), with zero
@@ -155,9 +186,17 @@ def _chol_qr(
         Li = dinv[:, None] * conj_t(Linv)
         # Wn F-ordered (it goes into the basis' columns), BWn C-ordered (the next solve's
         # right-hand side)
-        Wn, BWn, R = (Li.T @ W.T).T, BW @ Li, conj_t(L) * d[None, :]
-        if np.abs(herm_dot(Wn, BWn) - np.eye(b)).max() > 1e-12:  # ill-conditioned block: once more
-            Wn, BWn, R2 = _chol_qr(Wn, B @ Wn, B, Q, rng)
+        if out is None:
+            Wn = (Li.T @ W.T).T
+        else:
+            Wn = out
+            np.matmul(Li.T, W.T, out=out.T)
+        BWn, R = BW @ Li, conj_t(L) * d[None, :]
+        # CholQR loses orthogonality like u·cond(Ms)² at worst (about u·cond(Ms) measured on
+        # the benchmark meshes): below _CHOLQR_COND it cannot reach the 1e-12 of the check
+        s = np.linalg.eigvalsh(Ms)
+        if s[-1] > _CHOLQR_COND * s[0] and np.abs(herm_dot(Wn, BWn) - np.eye(b)).max() > 1e-12:
+            Wn, BWn, R2 = _chol_qr(Wn.copy(order="F"), B @ Wn, B, Q, rng, out)  # once more
             R = R2 @ R
         return Wn, BWn, R
     # Rank deficient: keep the well-determined directions, refill the rest at random.
@@ -178,6 +217,9 @@ def _chol_qr(
     Wn = np.ascontiguousarray(np.hstack([Wk, Zn]))
     BWn = np.ascontiguousarray(np.hstack([BWk, BZn]))
     R = np.vstack([R1 @ Rk, np.zeros((b - Wk.shape[1], b), dtype=R1.dtype)])
+    if out is not None:
+        out[:] = Wn
+        Wn = out
     return Wn, BWn, R
 
 
@@ -269,14 +311,20 @@ def block_krylov_schur(
         nl = X_l.shape[1]
         cap += nl
     Q = np.zeros((n, cap), dtype=dtype, order="F")
+    # the same basis in single precision, for removing rounding-sized components (_remove)
+    Q32 = np.zeros(
+        (n, cap), dtype=np.complex64 if dtype == np.complex128 else np.float32, order="F"
+    )
     G = np.zeros((cap, cap), dtype=dtype)
     if nl:
         Q[:, :nl] = X_l
+        Q32[:, :nl] = X_l
         G[:nl, :nl] = np.diag(theta_l)
         for _ in range(2):
             start -= Q[:, :nl] @ _inner(Q[:, :nl], B @ start)
     Wn, BQp, _ = _chol_qr(start, B @ start, B, Q[:, :nl], rng)
     Q[:, nl : nl + b] = Wn
+    Q32[:, nl : nl + b] = Wn
     loc0 = nl  # first column with structurally nonzero coefficients
     ratio = np.inf  # largest active |θ| over the k-th: how fast rounding along Q grows
     partial_ok, was_partial = True, False
@@ -285,14 +333,15 @@ def block_krylov_schur(
         bs = nq - ndone
         W = solve(BQp)
         steps += 1
-        # Structural coefficients, known from G by the B-symmetry of T.
-        if ndone > loc0:
-            _subtract(W, Q[:, loc0:ndone], conj_t(G[ndone:nq, loc0:ndone]))
+        # Structural coefficients, known from G by the B-symmetry of T, and the diagonal
+        # block, subtracted together. The diagonal block is read off W before the others
+        # are taken out: they are B-orthogonal to the pending block, to rounding that the
+        # Gram–Schmidt pass below removes with the rest.
         alpha = herm_dot(BQp, W)
         alpha = 0.5 * (alpha + conj_t(alpha))
-        W -= Q[:, ndone:nq] @ alpha
         G[loc0:ndone, ndone:nq] = conj_t(G[ndone:nq, loc0:ndone])
         G[ndone:nq, ndone:nq] = alpha
+        _subtract(W, Q[:, loc0:nq], G[loc0:nq, ndone:nq])
         # Rounding left along the basis: one CGS pass, a second one if DGKS asks. Every other
         # step the first pass leaves out the older active columns (see _SKIP_RATIO).
         partial = steps % 2 == 0 and loc0 > nl and ratio <= _SKIP_RATIO and partial_ok
@@ -303,25 +352,26 @@ def block_krylov_schur(
                 h = np.zeros((nq, bs), dtype=dtype)
                 h[:nl] = _inner(Q[:, :nl], BW)
                 h[loc0:nq] = _inner(Q[:, loc0:nq], BW)
-                _subtract(W, Q[:, :nl], h[:nl])
-                _subtract(W, Q[:, loc0:nq], h[loc0:nq])
+                norms = np.sqrt(np.maximum(before, 0.0))
+                _remove(W, Q[:, :nl], Q32[:, :nl], h[:nl], norms)
+                _remove(W, Q[:, loc0:nq], Q32[:, loc0:nq], h[loc0:nq], norms)
             else:
                 h = _inner(Q[:, :nq], BW)
                 if it == 0 and was_partial and loc0 > nl:
                     # what the last partial pass left out, grown by one step
                     grown = np.abs(h[nl:loc0]).max() / np.sqrt(max(before.min(), 1e-300))
                     partial_ok = grown <= _SKIP_GROWN
-                _subtract(W, Q[:, :nq], h)
+                _remove(W, Q[:, :nq], Q32[:, :nq], h, np.sqrt(np.maximum(before, 0.0)))
             G[:nq, ndone:nq] += h
             after = before - np.einsum("ij,ij->j", h.conj(), h).real
             if np.all(after > _DGKS**2 * before):
                 break
         was_partial = partial
         BW = B @ W
-        Wn, BQp, R = _chol_qr(W, BW, B, Q[:, :nq], rng)
+        Wn, BQp, R = _chol_qr(W, BW, B, Q[:, :nq], rng, out=Q[:, nq : nq + bs])
         del W, BW
         G[nq : nq + bs, ndone:nq] = R
-        Q[:, nq : nq + bs] = Wn
+        Q32[:, nq : nq + bs] = Wn
         loc0, ndone, nq = ndone, nq, nq + bs
         if ndone < k:
             continue
@@ -337,7 +387,10 @@ def block_krylov_schur(
         ok = res <= tol * np.abs(theta[:ka])
         nconv = ka if ok.all() else int(np.argmin(ok))
         if nconv >= ka:
-            X = np.hstack([Q[:, :nl], (Y[:, :ka].T @ Q[:, nl:ndone].T).T])
+            # C-ordered: the products with A and B that follow read rows of X
+            X = np.empty((n, k), dtype=dtype)
+            X[:, :nl] = Q[:, :nl]
+            X[:, nl:] = Q[:, nl:ndone] @ Y[:, :ka]
             th = np.concatenate([np.diag(G)[:nl].real, theta[:ka]])
             order = np.argsort(-np.abs(th), kind="stable")
             return th[order], take_columns(X, order), steps
@@ -357,12 +410,14 @@ def block_krylov_schur(
             Gb = G[ndone:nq, nl:ndone] @ Y[:, :keep]
             lockedG = np.diag(G)[:nl].copy()  # real: Ritz values
             Q[:, nl : nl + keep] = rot
+            Q32[:, nl : nl + keep] = rot
             del rot
             G[:] = 0.0
             G[:nl, :nl] = np.diag(lockedG)
             G[nl : nl + keep, nl : nl + keep] = np.diag(theta[:keep])
             p = nl + keep
             Q[:, p : p + bs] = pend
+            Q32[:, p : p + bs] = pend
             # converged pairs are exact up to tol: dropping their coupling locks them
             Gb[:, :nconv] = 0.0
             G[p : p + bs, nl:p] = Gb

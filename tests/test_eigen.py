@@ -300,3 +300,40 @@ def test_herm_dot_equals_the_conjugate_transpose_product():
     assert np.allclose(
         lanczos.column_dots(Z[:, :3], Y), np.einsum("ij,ij->j", Z[:, :3].conj(), Y).real
     )
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.complex128])
+def test_rounding_sized_components_go_through_the_single_precision_basis(dtype):
+    rng = np.random.default_rng(3)
+    n, m, b = 2000, 30, 4
+    Q = np.asfortranarray(lanczos._random((n, m), rng, dtype))
+    Q32 = Q.astype(np.complex64 if dtype == np.complex128 else np.float32, order="F")
+    W = lanczos._random((n, b), rng, dtype)
+    norms = np.linalg.norm(W, axis=0)
+    for scale, shadow in ((1e-11, True), (1e-3, False)):
+        h = scale * lanczos._random((m, b), rng, dtype)
+        exact = W - Q @ h
+        got = W.copy()
+        lanczos._remove(got, Q, Q32, h, norms)
+        err = np.abs(got - exact).max() / np.abs(W).max()
+        # the single-precision product is exact to far below double rounding of W; a large
+        # h would be wrong by ~1e-8 relative there, so it takes the double-precision basis
+        assert err < 1e-15
+        wrong = W - (h.T.astype(Q32.dtype) @ Q32.T).T
+        assert (np.abs(wrong - exact).max() / np.abs(W).max() > 1e-12) == (not shadow)
+
+
+def test_skipping_the_cholqr_check_keeps_orthogonality(torus, reference, monkeypatch):
+    _, mats = torus
+    sig, ref = reference
+    A, B = mats["11"]
+    fast = eigensolve(A, B, K, sig)
+    monkeypatch.setattr(lanczos, "_CHOLQR_COND", 0.0)  # every block checked
+    checked = eigensolve(A, B, K, sig)
+    monkeypatch.setattr(lanczos, "_SHADOW", -1.0)  # every pass in double precision
+    double = eigensolve(A, B, K, sig)
+    for r in (fast, checked, double):
+        assert rel(double.eigenvalues, r.eigenvalues) < 1e-12
+        assert rel(ref["11"][1].eigenvalues, r.eigenvalues) < 1e-10
+        G = r.eigenvectors.T @ (B @ r.eigenvectors)
+        assert np.abs(G - np.eye(K)).max() < 1e-12
