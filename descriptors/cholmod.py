@@ -6,7 +6,9 @@ ordering and a simplicial numeric factorization, 0.72 s on the 89k genus-2 mesh.
 a mesh share one sparsity pattern, so this module calls CHOLMOD directly (ctypes) with:
 
 - one analysis per pattern: METIS ordering and supernodal symbolic factorization (0.45 s at
-  89k), reused by every factorization with that pattern (:class:`Analysis`);
+  89k), reused by every factorization with that pattern (:class:`Analysis`). METIS is
+  called directly, with one refinement iteration per level instead of ten: 13 % faster on
+  the 100k sphere (0.48 vs 0.55 s) for 0.6 % more fill (:func:`metis_order`);
 - per matrix, a supernodal numeric factorization converted to a simplicial LL' factor with
   the zeros of relaxed amalgamation removed (0.26 s at 89k): supernodal because it runs in
   dense blocks, simplicial afterwards because CHOLMOD solves a few right-hand sides 2.5×
@@ -29,7 +31,7 @@ import scipy.sparse as sp
 
 # CHOLMOD constants (cholmod_core.h)
 _REAL, _INT, _DOUBLE = 1, 0, 0
-_METIS = 3
+_GIVEN, _METIS = 1, 3
 _SUPERNODAL = 2
 _SOLVE_A = 0
 _NOT_POSDEF = 1
@@ -142,6 +144,12 @@ class _Dense(ct.Structure):
 
 
 _P = ct.POINTER
+# METIS 5 options (metis.h): their count and the index of the refinement iterations. One
+# iteration instead of METIS' default ten: the ordering takes 0.48 instead of 0.55 s on the
+# 100k sphere and its factor has 0.6 % more entries (4.695M vs 4.668M; 4.83M with the
+# balance also relaxed, which is no longer worth it), measured.
+_METIS_NOPTIONS, _METIS_NITER = 40, 6
+_METIS_ITERATIONS = 1
 _LIB: list = []  # the loaded library, or None once loading failed (at most one element)
 
 
@@ -173,6 +181,65 @@ def _bind(lib) -> None:
     for name, (res, args) in sigs.items():
         f = getattr(lib, name)
         f.restype, f.argtypes = res, args
+    lib.cholmod_analyze_p.restype = ct.c_void_p
+    lib.cholmod_analyze_p.argtypes = [_P(_Sparse), ct.c_void_p, ct.c_void_p, ct.c_size_t, c]
+    lib.metis_ok = _metis_ok(lib)
+
+
+def _node_nd(lib, xadj: np.ndarray, adjncy: np.ndarray, options: np.ndarray) -> np.ndarray:
+    """``METIS_NodeND`` on a graph in 64-bit CSR form; the elimination order (CHOLMOD's Perm)."""
+    n = xadj.size - 1
+    nv = np.array([n], dtype=np.int64)
+    # METIS' first output ("perm") lists the vertices in elimination order: CHOLMOD's Perm
+    order, inverse = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+    ok = lib.METIS_NodeND(
+        *(a.ctypes.data_as(ct.c_void_p) for a in (nv, xadj, adjncy)), None,
+        *(a.ctypes.data_as(ct.c_void_p) for a in (options, order, inverse)),
+    )  # fmt: skip
+    return order if ok == 1 else None
+
+
+def _metis_ok(lib) -> bool:
+    """Whether the library's METIS takes 64-bit indices (SuiteSparse builds it so): a path."""
+    if not hasattr(lib, "METIS_NodeND"):
+        return False
+    lib.METIS_NodeND.restype = ct.c_int
+    xadj = np.array([0, 1, 3, 5, 7, 8], dtype=np.int64)
+    adjncy = np.array([1, 0, 2, 1, 3, 2, 4, 3], dtype=np.int64)
+    order = _node_nd(lib, xadj, adjncy, np.full(_METIS_NOPTIONS, -1, dtype=np.int64))
+    return order is not None and np.array_equal(np.sort(order), np.arange(5))
+
+
+def metis_order(low: Lower, lib=None) -> np.ndarray | None:
+    """METIS nested dissection of the graph of a :class:`Lower` pattern, as CHOLMOD's Perm.
+
+    ``None`` when the library's METIS cannot be called this way (CHOLMOD then orders).
+    """
+    lib = lib or load()
+    if lib is None or not getattr(lib, "metis_ok", False) or low.n < 3:
+        return None
+    n, indptr, rows = low.n, low.indptr, low.indices
+    cols = np.repeat(np.arange(n, dtype=np.int32), np.diff(indptr))
+    strict = rows != cols
+    r = rows[strict]  # the strict lower triangle, column by column
+    below = np.bincount(cols[strict], minlength=n)
+    lower = sp.csc_matrix(
+        (np.ones(r.size, dtype=np.int8), r, np.concatenate([[0], np.cumsum(below)])), shape=(n, n)
+    ).tocsr()
+    above = np.diff(lower.indptr)
+    # row i of the graph: its neighbours above the diagonal (row i of the strict lower
+    # triangle), then those below it (column i)
+    xadj = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(above + below, out=xadj[1:])
+    adjncy = np.empty(xadj[-1], dtype=np.int64)
+    pos = np.repeat(xadj[:-1] - lower.indptr[:-1], above) + np.arange(lower.indices.size)
+    adjncy[pos] = lower.indices
+    col_start = np.concatenate([[0], np.cumsum(below)[:-1]])
+    pos = np.repeat(xadj[:-1] + above - col_start, below) + np.arange(r.size)
+    adjncy[pos] = r
+    options = np.full(_METIS_NOPTIONS, -1, dtype=np.int64)
+    options[_METIS_NITER] = _METIS_ITERATIONS
+    return _node_nd(lib, xadj, adjncy, options)
 
 
 def _layout_ok(lib) -> bool:
@@ -299,7 +366,16 @@ class Analysis:
         self.lib = lib
         self.session = _Session(lib)
         self.pattern = _as_lower(C)
-        self.symbolic = lib.cholmod_analyze(ct.byref(self.pattern.sparse), ct.byref(self.session.c))
+        order = metis_order(self.pattern, lib)
+        c = ct.byref(self.session.c)
+        if order is None:
+            self.symbolic = lib.cholmod_analyze(ct.byref(self.pattern.sparse), c)
+        else:
+            self.session.c.method[0].ordering = _GIVEN  # postordered, as CHOLMOD's own METIS
+            perm = order.astype(np.int32)
+            self.symbolic = lib.cholmod_analyze_p(
+                ct.byref(self.pattern.sparse), perm.ctypes.data_as(ct.c_void_p), None, 0, c
+            )
         if not self.symbolic or self.session.c.status < 0:
             raise ValueError(f"CHOLMOD analysis failed (status {self.session.c.status})")
         self.lnz = float(self.session.c.lnz)

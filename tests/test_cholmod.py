@@ -89,3 +89,30 @@ def test_without_the_c_interface_cholespy_gives_the_same_spectra(problem, monkey
     for a, b in zip(ref.bundles, other.bundles, strict=True):
         assert np.abs(a.eigenvalues - b.eigenvalues).max() < 1e-10 * a.eigenvalues.max()
         assert b.solver.factorization == "cholmod"
+
+
+def test_metis_called_directly_orders_like_cholmods_own_metis(problem, monkeypatch):
+    C = shifted(problem, "01")
+    low = cholmod.Lower(C)
+    order = cholmod.metis_order(low)
+    assert order is not None and np.array_equal(np.sort(order), np.arange(C.shape[0]))
+    # with METIS' default ten refinement iterations, the graph handed over is the one
+    # CHOLMOD's own METIS interface builds: the same fill
+    monkeypatch.setattr(cholmod, "_METIS_ITERATIONS", 10)
+    direct = cholmod.Analysis(low)
+    monkeypatch.setattr(cholmod, "metis_order", lambda low, lib=None: None)
+    own = cholmod.Analysis(low)
+    assert direct.lnz == own.lnz
+    monkeypatch.undo()
+    # one iteration: about the same fill (0.6 % more at 100k), the same solutions
+    fast = cholmod.Analysis(low)
+    assert 0.95 * own.lnz <= fast.lnz <= 1.05 * own.lnz
+    R = np.random.default_rng(2).standard_normal((C.shape[0], 4))
+    ref = cholmod.Factor(low, own).solve(R)
+    assert np.abs(cholmod.Factor(low, fast).solve(R) - ref).max() < 1e-12 * np.abs(ref).max()
+
+
+def test_a_metis_without_64_bit_indices_is_not_called(monkeypatch):
+    lib = cholmod.load()
+    monkeypatch.setattr(lib, "metis_ok", False)
+    assert cholmod.metis_order(cholmod.Lower(sp.identity(10, format="csc"))) is None
