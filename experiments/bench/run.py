@@ -30,6 +30,20 @@ REPO = Path(__file__).resolve().parents[2]
 K = 50
 
 
+def compile_sources() -> None:
+    """Byte-compile this repository's packages, once per benchmark run.
+
+    pip byte-compiles what it installs (LaPy, numpy, scipy), but not an editable install,
+    and with ``PYTHONDONTWRITEBYTECODE`` set nothing is cached either: every worker would
+    then compile bundledna's modules again (65 ms of its start-up, measured). Compiled
+    here, both tools start from bytecode, as they do once installed.
+    """
+    import compileall
+
+    for pkg in ("descriptors", "retrieval", "experiments", "bundledna"):
+        compileall.compile_dir(str(REPO / pkg), quiet=1)
+
+
 def run_task(task: dict) -> dict:
     """Run one worker task in a fresh process; add whole-process wall time and peak RSS."""
     import tempfile
@@ -540,6 +554,7 @@ def main(argv=None) -> int:
     t_start = time.perf_counter()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    compile_sources()
     reps = args.reps or (1 if args.quick else 3)
     # the target sizes first, so that a partial run already has the headline figures
     sizes = [10_000, 5_000] if args.quick else [100_000, 200_000, 50_000, 10_000]

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments.bench.run import REPO, K, median, rel_diff, run_task
+from experiments.bench.run import REPO, K, compile_sources, median, rel_diff, run_task
 
 log = logging.getLogger("experiments.bench")
 
@@ -251,6 +251,7 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
+    compile_sources()
     doc = run_targets(out, args.reps)
     doc["duration_s"] = time.perf_counter() - t0
     (out / "targets.json").write_text(json.dumps(doc, indent=1, default=float))
