@@ -186,14 +186,16 @@ def _chol_qr(
         # right-hand sides, and as accurate at this size
         Linv = sla.solve_triangular(L, np.eye(b), lower=True, check_finite=False)
         Li = dinv[:, None] * conj_t(Linv)
-        # Wn F-ordered (it goes into the basis' columns), BWn C-ordered (the next solve's
-        # right-hand side)
+        # Wn F-ordered: it goes into the basis' columns
         if out is None:
             Wn = (Li.T @ W.T).T
         else:
             Wn = out
             np.matmul(Li.T, W.T, out=out.T)
-        BWn, R = BW @ Li, conj_t(L) * d[None, :]
+        # a real BWn F-ordered, as CHOLMOD takes the next right-hand side (no copy there); a
+        # complex one C-ordered, for herm_dot's real views
+        BWn = (Li.T @ BW.T).T if np.isrealobj(BW) else BW @ Li
+        R = conj_t(L) * d[None, :]
         # CholQR loses orthogonality like u·cond(Ms)² at worst (about u·cond(Ms) measured on
         # the benchmark meshes): below _CHOLQR_COND it cannot reach the 1e-12 of the check
         s = np.linalg.eigvalsh(Ms)
@@ -267,9 +269,9 @@ def block_krylov_schur(
     Parameters
     ----------
     B : sparse (n, n)
-        Inner product (mass matrix); CSR is fastest for the block products.
+        Inner product (mass matrix); scipy multiplies blocks of 4 fastest in CSC.
     solve : callable
-        ``solve(R)`` for an (n, b) C-contiguous block returns ``(A − σB)^{-1} R``.
+        ``solve(R)`` for an (n, b) block returns ``(A − σB)^{-1} R``.
     k : int
         Eigenpairs wanted.
     block : int
