@@ -16,6 +16,8 @@ import logging
 
 import numpy as np
 
+from .lanczos import DEFAULT_BLOCK
+
 log = logging.getLogger(__name__)
 
 # A relative least-squares fit of the peak-RSS increase of descriptors.cholmod.Factor (METIS
@@ -70,10 +72,18 @@ def estimate_factor_memory(A) -> int:
 
 
 def estimate_solver_memory(A, k: int = 0) -> int:
-    """Factorization plus the Krylov basis of ``max(2k + 1, 20)`` vectors and ``k`` results."""
+    """Factorization plus the Krylov workspace and ``k`` results.
+
+    The workspace is the larger of ARPACK's basis of ``max(2k + 1, 20)`` vectors and the
+    block method's: ``2k + 6b`` vectors (blocks of ``b = 4``) in double precision and again
+    in single precision.
+    """
     n = int(A.shape[0])
-    krylov = 8 * n * (max(2 * k + 1, 20) + k) if k else 0
-    return estimate_factor_memory(A) + krylov
+    if not k:
+        return estimate_factor_memory(A)
+    arpack = 8 * max(2 * k + 1, 20)
+    block = 12 * (2 * k + 6 * DEFAULT_BLOCK)
+    return estimate_factor_memory(A) + n * (max(arpack, block) + 8 * k)
 
 
 def check_memory(A, available: int | None = None, k: int = 0, what: str = "A - sigma B") -> int:
