@@ -186,7 +186,7 @@ def _bind(lib) -> None:
     lib.metis_ok = _metis_ok(lib)
 
 
-def _node_nd(lib, xadj: np.ndarray, adjncy: np.ndarray, options: np.ndarray) -> np.ndarray:
+def _node_nd(lib, xadj: np.ndarray, adjncy: np.ndarray, options: np.ndarray) -> np.ndarray | None:
     """``METIS_NodeND`` on a graph in 64-bit CSR form; the elimination order (CHOLMOD's Perm)."""
     n = xadj.size - 1
     nv = np.array([n], dtype=np.int64)

@@ -140,11 +140,12 @@ def _remove(
 ) -> None:
     """``W −= Q h`` for rounding-sized ``h``, through the single-precision copy of the basis.
 
-    ``h`` is what a Gram–Schmidt pass found along the basis, 1e-11 to 1e-10 of the columns'
-    B-norms ``norms``: the product then needs only about 1e-6 relative accuracy to leave
-    ``W`` exact to double precision, and reading the basis in single precision halves the
-    pass's second read (5.1 vs 9.9 ms at n = 100k, 110 columns, measured). Larger ``h``
-    (a start block, a deflated direction) goes through the double-precision basis.
+    ``h`` is what a Gram–Schmidt pass found along the basis, 3e-12 to 5e-11 of the columns'
+    B-norms ``norms`` on the 100k sphere: the product then needs only about 1e-6 relative
+    accuracy to leave ``W`` exact to double precision, and reading the basis in single
+    precision halves the pass's second read (5.1 vs 9.9 ms at n = 100k, 110 columns,
+    measured). Larger ``h`` (a start block, a deflated direction) goes through the
+    double-precision basis.
     """
     if np.abs(h).max(initial=0.0) <= _SHADOW * norms.min(initial=np.inf):
         W -= (h.T.astype(Q32.dtype) @ Q32.T).T
