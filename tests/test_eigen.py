@@ -212,9 +212,14 @@ def test_partial_reorthogonalization_changes_nothing(torus, reference, monkeypat
     monkeypatch.setattr(lanczos, "_SKIP_RATIO", 200.0)
     monkeypatch.setattr(lanczos, "_SKIP_GROWN", 0.0)  # the guard turns partial passes off
     guarded = eigensolve(A, B, K, sig)
-    for r in (part, full, guarded):
-        assert rel(full.eigenvalues, r.eigenvalues) < 1e-12
-        assert rel(ref["10"][1].eigenvalues, r.eigenvalues) < 1e-10
+    assert_same_solution((part, full, guarded), full, ref["10"][1], B)
+
+
+def assert_same_solution(results, best, arpack, B):
+    """Variants of the block method agree with its most careful one, ARPACK and B-orthonormality."""
+    for r in results:
+        assert rel(best.eigenvalues, r.eigenvalues) < 1e-12
+        assert rel(arpack.eigenvalues, r.eigenvalues) < 1e-10
         G = r.eigenvectors.T @ (B @ r.eigenvectors)
         assert np.abs(G - np.eye(K)).max() < 1e-12
 
@@ -332,8 +337,4 @@ def test_skipping_the_cholqr_check_keeps_orthogonality(torus, reference, monkeyp
     checked = eigensolve(A, B, K, sig)
     monkeypatch.setattr(lanczos, "_SHADOW", -1.0)  # every pass in double precision
     double = eigensolve(A, B, K, sig)
-    for r in (fast, checked, double):
-        assert rel(double.eigenvalues, r.eigenvalues) < 1e-12
-        assert rel(ref["11"][1].eigenvalues, r.eigenvalues) < 1e-10
-        G = r.eigenvectors.T @ (B @ r.eigenvectors)
-        assert np.abs(G - np.eye(K)).max() < 1e-12
+    assert_same_solution((fast, checked, double), double, ref["11"][1], B)
