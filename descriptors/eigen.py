@@ -90,8 +90,12 @@ class EigenResult:
     method : str
         ``"block"``, ``"arpack"`` or ``"dense"``.
     seconds : dict
-        Wall time by phase: ``factorization``, ``solves``, ``dense`` (everything else:
-        orthogonalization, Rayleigh–Ritz, mass products, residuals) and ``total``.
+        Wall time by phase: ``factorization`` (CHOLMOD's analysis and numeric factor),
+        ``solves``, ``products`` (sparse matrix products with A and B: the B-inner products,
+        residuals and polishing), ``setup`` (the bandwidth-reducing order, permuting the
+        matrices, forming A − σB and the formats the products read), ``dense`` (everything
+        else: orthogonalization, Rayleigh–Ritz, restarts, Ritz vectors; ARPACK's own work on
+        its path) and ``total``.
     """
 
     eigenvalues: np.ndarray
@@ -161,6 +165,20 @@ class MostlyReal:
         out = np.ascontiguousarray(self.real @ Xv).view(np.complex128).reshape(X.shape)
         if self.rest.nnz:
             out += self.rest @ X
+        return out
+
+
+class _Timed:
+    """A sparse matrix whose products with vectors and blocks are timed into ``clock``."""
+
+    def __init__(self, M, clock: dict):
+        self.M, self.clock = M, clock
+        self.shape, self.dtype = M.shape, M.dtype
+
+    def __matmul__(self, X: np.ndarray) -> np.ndarray:
+        t0 = time.perf_counter()
+        out = self.M @ X
+        self.clock["products"] += time.perf_counter() - t0
         return out
 
 
@@ -341,7 +359,8 @@ def eigensolve(
         Ad, Bd = A.toarray(), B.toarray()
         lam, X = sla.eigh(Ad, Bd, subset_by_index=[0, k - 1])
         total = time.perf_counter() - t_start
-        secs = {"factorization": 0.0, "solves": 0.0, "dense": total, "total": total}
+        secs = dict.fromkeys(("factorization", "solves", "products", "setup"), 0.0)
+        secs.update(dense=total, total=total)
         return EigenResult(
             lam, X, residuals(A, B, lam, X, shift), shift, "dense", 0, 1, "dense", secs
         )
@@ -354,6 +373,7 @@ def eigensolve(
     A, B = A.tocsr()[perm][:, perm], B.tocsr()[perm][:, perm]
     dtype = np.complex128 if np.iscomplexobj(A) or np.iscomplexobj(B) else np.float64
     A, B = A.astype(dtype, copy=False), B.astype(dtype, copy=False)  # the Krylov basis' type
+    clock = {"setup": time.perf_counter() - t_start, "products": 0.0}
     if X0 is not None:
         X0 = np.asarray(X0, dtype=dtype).reshape(n, -1)[perm]
     if v0 is not None:
@@ -362,7 +382,7 @@ def eigensolve(
         exact = np.asarray(exact, dtype=dtype).reshape(n, -1)[perm]
     res = _eigensolve_sparse(
         A, B, k, shift, factorization, tol, v0, ncv, method, block, X0, maxiter, exact, t_start,
-        analyses,
+        clock, analyses,
     )  # fmt: skip
     X = np.empty_like(res.eigenvectors)
     X[perm] = res.eigenvectors
@@ -384,10 +404,13 @@ def _eigensolve_sparse(
     maxiter,
     exact,
     t_start,
+    clock,
     analyses=None,
 ) -> EigenResult:
     n = A.shape[0]
+    t0 = time.perf_counter()
     C = (A - shift * B).tocsc()
+    clock["setup"] += time.perf_counter() - t0
     fac = _factor(C, factorization, analyses)
     attempts = 0
     block = int(block)
@@ -400,14 +423,18 @@ def _eigensolve_sparse(
     if use_block and k + 3 * block <= n:
         if X0 is None and v0 is not None:
             X0 = np.asarray(v0).reshape(n, 1)
+        t0 = time.perf_counter()
         Bcsr = B.tocsr()  # the polishing's products with k vectors run row-wise
-        locked = None if exact is None else _exact_pairs(A, Bcsr, exact, shift)
         if MostlyReal.worth_it(Bcsr):
             Bcsr = Bblock = MostlyReal(Bcsr)
         else:
             # a block of 4 columns: scipy's CSC product is faster than its CSR product
             # (1.69 vs 2.03 ms at n = 100k, P1 mass matrix; equal at 8 columns, slower at 16)
             Bblock = B.tocsc() if block <= 8 else Bcsr
+        Aop = MostlyReal(A) if MostlyReal.worth_it(A) else A
+        clock["setup"] += time.perf_counter() - t0
+        Aop, Bcsr, Bblock = _Timed(Aop, clock), _Timed(Bcsr, clock), _Timed(Bblock, clock)
+        locked = None if exact is None else _exact_pairs(A, Bcsr, exact, shift)
         try:
             while True:
                 attempts += 1
@@ -431,16 +458,15 @@ def _eigensolve_sparse(
                     break
                 log.info("a cluster fills a block of %d: again with %d", block, 2 * block)
                 block *= 2
-            Aop = MostlyReal(A) if MostlyReal.worth_it(A) else A
             lam, X, res = _polish(Aop, Bcsr, lam, X, shift, fac)
-            return _result(lam, X, res, shift, fac, attempts, "block", t_start)
+            return _result(lam, X, res, shift, fac, attempts, "block", t_start, clock)
         except KrylovError as exc:
             if method == "block":
                 raise EigenSolverError(str(exc)) from None
             log.warning("%s; falling back to ARPACK", exc)
     if v0 is None and X0 is not None:
         v0 = np.asarray(X0).reshape(n, -1).sum(axis=1)
-    return _arpack(A, B, k, shift, fac, tol, v0, ncv, maxiter, attempts, t_start)
+    return _arpack(A, B, k, shift, fac, tol, v0, ncv, maxiter, attempts, t_start, clock)
 
 
 def _exact_pairs(A, B, V, shift) -> tuple[np.ndarray, np.ndarray]:
@@ -467,14 +493,16 @@ def largest_cluster(lam: np.ndarray, rtol: float = 1e-8) -> int:
     return best
 
 
-def _result(lam, X, res, shift, fac, attempts, method, t_start) -> EigenResult:
+def _result(lam, X, res, shift, fac, attempts, method, t_start, clock) -> EigenResult:
     total = time.perf_counter() - t_start
     secs = {
         "factorization": fac.factor_seconds,
         "solves": fac.seconds,
-        "dense": total - fac.factor_seconds - fac.seconds,
-        "total": total,
+        "products": clock["products"],
+        "setup": clock["setup"],
     }
+    secs["dense"] = total - sum(secs.values())
+    secs["total"] = total
     return EigenResult(lam, X, res, shift, fac.kind, fac.solves, attempts, method, secs)
 
 
@@ -523,9 +551,11 @@ def _residual_norms(AX, BX, lam, shift) -> np.ndarray:
     return np.sqrt(column_dots(R, R)) / np.where(scale > 0, scale, 1.0)
 
 
-def _arpack(A, B, k, shift, fac, tol, v0, ncv, maxiter, attempts, t_start) -> EigenResult:
+def _arpack(A, B, k, shift, fac, tol, v0, ncv, maxiter, attempts, t_start, clock) -> EigenResult:
     n = A.shape[0]
     op = spla.LinearOperator((n, n), matvec=fac.solve, matmat=fac.solve, dtype=A.dtype)
+    Bt = _Timed(B, clock)
+    Bop = spla.LinearOperator((n, n), matvec=Bt.__matmul__, matmat=Bt.__matmul__, dtype=B.dtype)
     if v0 is None:
         v0 = np.random.default_rng(0).standard_normal(n).astype(A.dtype)
     ncv0 = min(n - 1, max(2 * k + 1, 20)) if ncv is None else ncv
@@ -536,7 +566,7 @@ def _arpack(A, B, k, shift, fac, tol, v0, ncv, maxiter, attempts, t_start) -> Ei
         attempts += 1
         try:
             lam, X = spla.eigsh(
-                A, k=k, M=B, sigma=shift, which="LM", OPinv=op, mode="normal",
+                A, k=k, M=Bop, sigma=shift, which="LM", OPinv=op, mode="normal",
                 tol=tol, ncv=ncv_try, maxiter=maxit, v0=v0,
             )  # fmt: skip
             break
@@ -552,4 +582,5 @@ def _arpack(A, B, k, shift, fac, tol, v0, ncv, maxiter, attempts, t_start) -> Ei
         )
     idx = np.argsort(lam)
     lam, X = lam[idx], take_columns(X, idx)
-    return _result(lam, X, residuals(A, B, lam, X, shift), shift, fac, attempts, "arpack", t_start)
+    res = residuals(_Timed(A, clock), Bt, lam, X, shift)
+    return _result(lam, X, res, shift, fac, attempts, "arpack", t_start, clock)

@@ -160,18 +160,20 @@ def _chol_qr(
     Q: np.ndarray,
     rng: np.random.Generator,
     out: np.ndarray | None = None,
+    M: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """B-orthonormalize the columns of ``W`` (already B-orthogonal to the columns of ``Q``).
 
     Returns ``Wn, BWn, R`` with ``W = Wn R``; ``Wn`` is written into ``out`` (an F-ordered
-    block of the basis) when given. The columns are scaled to unit B-norm first, so
-    a column that is tiny next to the others (an eigenvector already in the basis, seen
-    again) is still resolved. Directions that are linearly dependent on the others are
-    replaced by random columns B-orthogonal to ``Q`` and to the rest (deflation), with zero
-    rows in ``R``.
+    block of the basis) when given; ``M`` is ``Wᴴ B W`` when the caller knows it. The columns
+    are scaled to unit B-norm first, so a column that is tiny next to the others (an
+    eigenvector already in the basis, seen again) is still resolved. Directions that are
+    linearly dependent on the others are replaced by random columns B-orthogonal to ``Q`` and
+    to the rest (deflation), with zero rows in ``R``.
     """
     b = W.shape[1]
-    M = herm_dot(W, BW)
+    if M is None:
+        M = herm_dot(W, BW)
     d = np.sqrt(np.maximum(np.diag(M).real, 0.0))
     dinv = np.divide(1.0, d, out=np.zeros_like(d), where=d > 0)
     Ms = dinv[:, None] * (0.5 * (M + conj_t(M))) * dinv[None, :]
@@ -243,6 +245,20 @@ def _rotate(Q: np.ndarray, Q32: np.ndarray, lo: int, hi: int, Y: np.ndarray) -> 
         part = Q[r0:r1, lo:hi] @ Yf
         Q[r0:r1, lo : lo + m] = part
         Q32[r0:r1, lo : lo + m] = part
+
+
+def _reuse(buf: np.ndarray, shape: tuple[int, int], dtype) -> np.ndarray:
+    """An uninitialized C-ordered array in the memory of the contiguous ``buf`` when it fits.
+
+    The Ritz vectors are built when the single-precision basis is no longer needed: in its
+    memory they need no fresh pages (10,000 page faults at n = 100k, k = 50, each costing
+    microseconds on a virtual machine) and add nothing to the peak.
+    """
+    nbytes = int(np.prod(shape)) * np.dtype(dtype).itemsize
+    flat = buf.reshape(-1, order="A") if buf.flags.forc else None
+    if flat is None or flat.nbytes < nbytes or flat.ctypes.data % np.dtype(dtype).alignment:
+        return np.empty(shape, dtype=dtype)
+    return flat.view(np.uint8)[:nbytes].view(dtype).reshape(shape)
 
 
 def _random(shape: tuple[int, int], rng: np.random.Generator, dtype) -> np.ndarray:
@@ -369,7 +385,8 @@ def block_krylov_schur(
         partial = steps % 2 == 0 and loc0 > nl and ratio <= _SKIP_RATIO and partial_ok
         for it in range(3):
             BW = B @ W
-            before = column_dots(W, BW)
+            M = herm_dot(W, BW)  # the block's Gram matrix: its diagonal for DGKS, and CholQR's
+            before = np.diag(M).real
             if it == 0 and partial:
                 h = np.zeros((nq, bs), dtype=dtype)
                 h[:nl] = _inner(Q[:, :nl], BW)
@@ -385,12 +402,15 @@ def block_krylov_schur(
                     partial_ok = grown <= _SKIP_GROWN
                 _remove(W, Q[:, :nq], Q32[:, :nq], h, np.sqrt(np.maximum(before, 0.0)))
             G[:nq, ndone:nq] += h
-            after = before - np.einsum("ij,ij->j", h.conj(), h).real
+            # W − Q h has the Gram matrix M − hᴴ h (Q B-orthonormal, h = Qᴴ B W); the pass
+            # kept most of the norm, so the difference loses no accuracy
+            M = M - conj_t(h) @ h
+            after = np.diag(M).real
             if np.all(after > _DGKS**2 * before):
                 break
         was_partial = partial
         BW = B @ W
-        Wn, BQp, R = _chol_qr(W, BW, B, Q[:, :nq], rng, out=Q[:, nq : nq + bs])
+        Wn, BQp, R = _chol_qr(W, BW, B, Q[:, :nq], rng, out=Q[:, nq : nq + bs], M=M)
         del W, BW
         G[nq : nq + bs, ndone:nq] = R
         Q32[:, nq : nq + bs] = Wn
@@ -410,7 +430,7 @@ def block_krylov_schur(
         nconv = ka if ok.all() else int(np.argmin(ok))
         if nconv >= ka:
             # C-ordered: the products with A and B that follow read rows of X
-            X = np.empty((n, k), dtype=dtype)
+            X = _reuse(Q32, (n, k), dtype)
             X[:, :nl] = Q[:, :nl]
             X[:, nl:] = Q[:, nl:ndone] @ Y[:, :ka]
             th = np.concatenate([np.diag(G)[:nl].real, theta[:ka]])

@@ -145,7 +145,18 @@ def test_auto_uses_the_block_method(torus, reference):
     assert r.method == "block" and r.attempts == 1
     assert rel(ref["10"][1].eigenvalues, r.eigenvalues) < 1e-10
     assert r.residuals.max() <= 1e-9
-    assert set(r.seconds) == {"factorization", "solves", "dense", "total"}
+    assert set(r.seconds) == {"factorization", "solves", "products", "setup", "dense", "total"}
+
+
+@pytest.mark.parametrize("method", ["block", "arpack"])
+def test_phases_add_up_to_the_total(torus, method):
+    _, mats = torus
+    A, B = mats["10"]
+    s = eigensolve(A, B, K, -0.1, method=method).seconds
+    parts = ("factorization", "solves", "products", "setup", "dense")
+    assert all(s[p] >= 0.0 for p in parts)
+    assert s["products"] > 0.0 and s["setup"] > 0.0
+    assert sum(s[p] for p in parts) == pytest.approx(s["total"], rel=1e-9)
 
 
 def test_non_convergence_raises(torus, reference):
@@ -338,3 +349,14 @@ def test_skipping_the_cholqr_check_keeps_orthogonality(torus, reference, monkeyp
     monkeypatch.setattr(lanczos, "_SHADOW", -1.0)  # every pass in double precision
     double = eigensolve(A, B, K, sig)
     assert_same_solution((fast, checked, double), double, ref["11"][1], B)
+
+
+@pytest.mark.parametrize(
+    ("small", "big", "cols"),
+    [(np.float32, np.float64, 50), (np.complex64, np.complex128, 50), (np.float32, np.float64, 60)],
+)
+def test_ritz_vectors_reuse_the_single_precision_basis_when_they_fit(small, big, cols):
+    buf = np.zeros((1001, 107), dtype=small, order="F")  # odd sizes: no alignment by luck
+    X = lanczos._reuse(buf, (1001, cols), big)
+    assert X.shape == (1001, cols) and X.dtype == big and X.flags.c_contiguous
+    assert np.shares_memory(X, buf) == (2 * cols <= 107)

@@ -16,10 +16,12 @@ LaPy and bundledna alternate. Cases:
 - P2 and P3 (trivial, k = 50) on a 22k-vertex genus-2 mesh, default solver vs ARPACK path.
 
 Phases: read (parsing the file), prepare (validation, topology, generators, FE space),
-factorization, solves, dense (everything else the eigensolver does: orthogonalization,
-Rayleigh–Ritz, mass products, residuals) and start-up (interpreter and imports: whole-process
-time minus the in-process time). For several bundles the phase times are summed over bundles
-(over all workers), so they add up to more than the wall time on 2 cores.
+order (the eigensolver's bandwidth-reducing order, permuting the matrices, forming A − σB),
+factorization, solves, products (sparse products with A and B: mass products, residuals,
+polishing), dense (everything else the eigensolver does: orthogonalization, Rayleigh–Ritz,
+restarts, Ritz vectors; ARPACK's own work on its path) and start-up (interpreter and imports:
+whole-process time minus the in-process time). For several bundles the phase times are summed
+over bundles (over all workers), so they add up to more than the wall time on 2 cores.
 """
 
 from __future__ import annotations
@@ -37,8 +39,8 @@ from experiments.bench.run import REPO, K, compile_sources, median, rel_diff, ru
 
 log = logging.getLogger("experiments.bench")
 
-PHASES = ("t_read", "t_setup", "t_factorization", "t_solves", "t_dense")
-PHASE_NAMES = ("read", "prepare", "factorization", "solves", "dense")
+PHASES = ("t_read", "t_setup", "t_order", "t_factorization", "t_solves", "t_products", "t_dense")
+PHASE_NAMES = ("read", "prepare", "order", "factorization", "solves", "products", "dense")
 
 
 def _write_off(path: Path, V: np.ndarray, F: np.ndarray) -> Path:
@@ -216,18 +218,20 @@ def markdown(doc: dict) -> str:
         "Per-phase seconds inside the process; start-up = whole-process wall − in-process "
         "time. Several bundles: phases summed over bundles and workers.",
         "",
-        "| case | run | wall s | start-up | read | prepare | factorization | solves | "
-        "dense | solves (n) | max residual | peak MiB |",
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| case | run | wall s | start-up | read | prepare | order | factorization | solves | "
+        "products | dense | dense / solves | solves (n) | max residual | peak MiB |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for cname, case in doc["cases"].items():
         for run, ph in case.items():
             if not isinstance(ph, dict):
                 continue
+            per = ph["dense"] / ph["solves"] if ph["dense"] and ph["solves"] else None
             lines.append(
                 f"| {cname} | {run} | {_f(ph['wall'])} | {_f(ph['start-up'])} | "
-                f"{_f(ph['read'])} | {_f(ph['prepare'])} | {_f(ph['factorization'])} | "
-                f"{_f(ph['solves'])} | {_f(ph['dense'])} | {_f(ph['solves_count'], '{}')} | "
+                f"{_f(ph['read'])} | {_f(ph['prepare'])} | {_f(ph['order'])} | "
+                f"{_f(ph['factorization'])} | {_f(ph['solves'])} | {_f(ph['products'])} | "
+                f"{_f(ph['dense'])} | {_f(per)} | {_f(ph['solves_count'], '{}')} | "
                 f"{_f(ph['max_residual'], '{:.1e}')} | {_f(ph['rss_mib'], '{:.0f}')} |"
             )
     lines.append("")

@@ -124,6 +124,8 @@ def run_bundledna(task) -> dict:
         # summed over bundles (over all workers when parallel)
         "t_factorization": sum(b.solver.seconds.get("factorization", 0.0) for b in results),
         "t_solves": sum(b.solver.seconds.get("solves", 0.0) for b in results),
+        "t_products": sum(b.solver.seconds.get("products", 0.0) for b in results),
+        "t_order": sum(b.solver.seconds.get("setup", 0.0) for b in results),
         "t_dense": sum(b.solver.seconds.get("dense", 0.0) for b in results),
         "methods": sorted({b.solver.method for b in results}),
     }
