@@ -34,6 +34,8 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
+from .pages import mapped_empty
+
 log = logging.getLogger(__name__)
 
 # Blocks of 4: CHOLMOD (cholespy, a simplicial factor) solves 4-16 right-hand sides at about
@@ -348,11 +350,10 @@ def block_krylov_schur(
         theta_l, X_l = np.asarray(locked[0], dtype=np.float64), np.asarray(locked[1])
         nl = X_l.shape[1]
         cap += nl
-    Q = np.zeros((n, cap), dtype=dtype, order="F")
+    # Uninitialized: only the columns written so far are ever read.
+    Q = mapped_empty((n, cap), dtype, order="F")
     # the same basis in single precision, for removing rounding-sized components (_remove)
-    Q32 = np.zeros(
-        (n, cap), dtype=np.complex64 if dtype == np.complex128 else np.float32, order="F"
-    )
+    Q32 = mapped_empty((n, cap), np.complex64 if dtype == np.complex128 else np.float32, order="F")
     G = np.zeros((cap, cap), dtype=dtype)
     if nl:
         Q[:, :nl] = X_l

@@ -360,3 +360,23 @@ def test_ritz_vectors_reuse_the_single_precision_basis_when_they_fit(small, big,
     X = lanczos._reuse(buf, (1001, cols), big)
     assert X.shape == (1001, cols) and X.dtype == big and X.flags.c_contiguous
     assert np.shares_memory(X, buf) == (2 * cols <= 107)
+
+
+@pytest.mark.parametrize(("chi", "opts"), [("00", {"exact": "ones"}), ("10", {"ncv": 2 * K + 8})])
+def test_the_basis_is_never_read_before_it_is_written(torus, reference, monkeypatch, chi, opts):
+    """The basis workspace is uninitialized: NaN in it anywhere read would show."""
+
+    def nan_filled(shape, dtype, order="C"):
+        X = np.empty(shape, dtype=dtype, order=order)
+        X.fill(np.nan)
+        return X
+
+    monkeypatch.setattr(lanczos, "mapped_empty", nan_filled)
+    _, mats = torus
+    sig, ref = reference
+    A, B = mats[chi]
+    if opts.get("exact") == "ones":
+        opts = {"exact": np.ones(A.shape[0])}
+    r = eigensolve(A, B, K, sig, method="block", **opts)
+    assert rel(ref[chi][1].eigenvalues, r.eigenvalues) < 1e-10
+    assert np.isfinite(r.eigenvectors).all() and r.residuals.max() <= 1e-9

@@ -1,0 +1,71 @@
+"""Large workspace arrays whose memory is mapped when they are allocated.
+
+A new array's pages are mapped by the kernel one 4 KiB page at a time, on first write. On a
+virtual machine each such fault costs microseconds: writing the 100k-vertex sphere's Krylov
+basis and its single-precision copy (160 MB) column block by column block took 115–160 ms
+more the first time than the second, and the faults land in the middle of the solver's
+memory-bound work. Asking the kernel to map the whole range in one call
+(``MADV_POPULATE_WRITE``, Linux 5.14) took 62–90 ms for the same 160 MB, and in whole runs
+of that sphere the eigensolver's work besides the solves went from 1.635 to 1.570 s (median
+of 8 alternating runs, measured).
+
+Huge pages were measured too and are not asked for: populated with ``MADV_HUGEPAGE`` the
+160 MB took 17–26 ms in a small test process, but in the whole run they cut the page faults
+from 115k to 83k while the kernel's time rose from 0.34 to 0.45 s; left to fault lazily they
+stalled on compaction (40–215 ms), which is why the command line turns numpy's own advice off
+(:func:`descriptors.workers.skip_hugepage_advice`). Elsewhere, or on older kernels, the
+arrays are plain ``numpy.empty`` arrays.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import sys
+
+import numpy as np
+
+_MADV_POPULATE_WRITE = 23
+_PAGE = 4096
+# Below this the faults cost less than the calls.
+_MIN_BYTES = 8 << 20
+
+
+@functools.cache
+def _madvise():
+    """libc's ``madvise`` on Linux, or None."""
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        f = ctypes.CDLL(None, use_errno=True).madvise
+    except (OSError, AttributeError):
+        return None
+    f.argtypes = (ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int)
+    f.restype = ctypes.c_int
+    return f
+
+
+def mapped_empty(shape: tuple[int, ...], dtype, order: str = "C") -> np.ndarray:
+    """``numpy.empty(shape, dtype, order)`` with its memory mapped up front (see the module).
+
+    Parameters
+    ----------
+    shape : tuple of int
+    dtype : numpy dtype
+    order : {"C", "F"}
+
+    Returns
+    -------
+    ndarray
+        Uninitialized, like ``numpy.empty``.
+    """
+    X = np.empty(shape, dtype=dtype, order=order)
+    madvise = _madvise()
+    if madvise is None or X.nbytes < _MIN_BYTES:
+        return X
+    lo, hi = X.ctypes.data, X.ctypes.data + X.nbytes
+    lo = -(-lo // _PAGE) * _PAGE
+    # pages already mapped (memory the process freed and got back) are left as they are; a
+    # failure (an older kernel) leaves the pages to fault on first write, as without the call
+    madvise(lo, hi // _PAGE * _PAGE - lo, _MADV_POPULATE_WRITE)
+    return X
