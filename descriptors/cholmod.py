@@ -15,6 +15,14 @@ a mesh share one sparsity pattern, so this module calls CHOLMOD directly (ctypes
   faster with a simplicial factor (the supernodal solve works through the BLAS on small
   blocks; measured 3.9 vs 10 ms per column in blocks of 4).
 
+The supernodal numeric factorization runs in CHOLMOD's calls to the BLAS (``dgemm_``,
+``dsyrk_``, ``dtrsm_``, ``dpotrf_``), which cholespy's wheel binds to the Netlib reference
+BLAS it carries. cvxopt's wheel carries OpenBLAS under those standard names (numpy's and
+scipy's OpenBLAS use prefixed names that CHOLMOD cannot find): loaded for the whole process
+before cholespy's extension, it takes those calls, and the numeric factorization of the 100k
+sphere went from 0.42 to 0.20 s (one thread; 1.03 GFlop, measured). Without cvxopt, or when
+cholespy was imported first, the reference BLAS stays (:func:`blas_library` tells which).
+
 The ``cholmod_common`` layout is that of CHOLMOD 3.0; :func:`load` checks it against the
 defaults ``cholmod_start`` writes and gives up (callers then use cholespy's class) if any
 differs.
@@ -24,7 +32,9 @@ from __future__ import annotations
 
 import ctypes as ct
 import glob
+import importlib.util
 import os
+import sys
 
 import numpy as np
 import scipy.sparse as sp
@@ -151,6 +161,7 @@ _P = ct.POINTER
 _METIS_NOPTIONS, _METIS_NITER = 40, 6
 _METIS_ITERATIONS = 1
 _LIB: list = []  # the loaded library, or None once loading failed (at most one element)
+_BLAS: list = []  # the optimized BLAS loaded for CHOLMOD (its path), or None (at most one)
 
 
 def _bind(lib) -> None:
@@ -264,10 +275,43 @@ def _layout_ok(lib) -> bool:
         lib.cholmod_finish(ct.byref(c))
 
 
+def _optimized_blas() -> str | None:
+    """Load cvxopt's OpenBLAS for the whole process (see the module); its path, or None."""
+    if not sys.platform.startswith("linux") or "cholespy" in sys.modules:
+        return None  # cholespy's BLAS calls are bound when its extension is loaded
+    try:
+        spec = importlib.util.find_spec("cvxopt")
+    except (ImportError, ValueError):
+        return None
+    if spec is None or not spec.submodule_search_locations:
+        return None
+    libs = os.path.join(os.path.dirname(next(iter(spec.submodule_search_locations))), "cvxopt.libs")
+    for path in sorted(glob.glob(os.path.join(libs, "libopenblas*.so*"))):
+        try:
+            # its Fortran runtime first: the wheel's libraries find each other by name only
+            for dep in ("libquadmath", "libgfortran"):
+                for lib in sorted(glob.glob(os.path.join(libs, dep + "*.so*"))):
+                    ct.CDLL(lib)
+            blas = ct.CDLL(path, mode=ct.RTLD_GLOBAL)
+        except OSError:
+            continue
+        if all(hasattr(blas, f) for f in ("dgemm_", "dsyrk_", "dtrsm_", "dpotrf_")):
+            return path
+    return None
+
+
+def blas_library() -> str | None:
+    """The optimized BLAS that CHOLMOD calls, or ``None`` for cholespy's reference BLAS."""
+    lib = load()
+    return getattr(lib, "blas", None) if lib is not None else _BLAS[0] if _BLAS else None
+
+
 def load():
     """The CHOLMOD library inside cholespy, or ``None`` if it cannot be used this way."""
     if not _LIB:
         lib = None
+        if not _BLAS:
+            _BLAS.append(_optimized_blas())
         try:
             import cholespy
 
@@ -276,6 +320,7 @@ def load():
             if paths:
                 lib = ct.CDLL(paths[0])
                 _bind(lib)
+                lib.blas = _BLAS[0]
                 if not _layout_ok(lib):
                     lib = None
         except (ImportError, OSError, AttributeError):

@@ -116,3 +116,38 @@ def test_a_metis_without_64_bit_indices_is_not_called(monkeypatch):
     lib = cholmod.load()
     monkeypatch.setattr(lib, "metis_ok", False)
     assert cholmod.metis_order(cholmod.Lower(sp.identity(10, format="csc"))) is None
+
+
+_BLAS_CHECK = """
+import sys
+import numpy as np, scipy.sparse as sp
+{first}
+from descriptors import cholmod
+n = 3000  # a 2-D grid Laplacian: supernodes large enough for CHOLMOD to call the BLAS
+T = sp.diags([-1.0, 2.01, -1.0], [-1, 0, 1], shape=(60, 60))
+C = (sp.kron(sp.eye(50), T) + sp.kron(sp.diags([-1.0, 2.0, -1.0], [-1, 0, 1], shape=(50, 50)),
+     sp.eye(60))).tocsc()
+f = cholmod.Factor(cholmod.Lower(C))
+b = np.random.default_rng(0).standard_normal((n, 4))
+x = f.solve(b)
+print(cholmod.blas_library())
+print(float(np.abs(C @ x - b).max() / np.abs(b).max()))
+"""
+
+
+@pytest.mark.parametrize("first", ["", "import cholespy"])
+def test_cholmod_calls_cvxopts_openblas_unless_cholespy_came_first(first):
+    import os
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-c", _BLAS_CHECK.format(first=first)],
+        capture_output=True, text=True, check=True, timeout=120,
+    ).stdout.split()  # fmt: skip
+    blas, residual = out[-2], float(out[-1])
+    assert residual < 1e-12
+    if first:
+        assert blas == "None"  # its BLAS calls were bound to the reference BLAS at import
+    elif sys.platform.startswith("linux"):
+        assert os.path.basename(blas).startswith("libopenblas")
