@@ -10,7 +10,8 @@ a mesh share one sparsity pattern, so this module calls CHOLMOD directly (ctypes
   called directly, with one refinement iteration per level instead of ten: 13 % faster on
   the 100k sphere (0.48 vs 0.55 s) for 0.6 % more fill (:func:`metis_order`);
 - per matrix, a supernodal numeric factorization converted to a simplicial LL' factor with
-  the zeros of relaxed amalgamation removed (0.26 s at 89k): supernodal because it runs in
+  the zeros of relaxed amalgamation removed (0.16 s at 89k, 0.26 s with the reference BLAS;
+  see below): supernodal because it runs in
   dense blocks, simplicial afterwards because CHOLMOD solves a few right-hand sides 2.5×
   faster with a simplicial factor (the supernodal solve works through the BLAS on small
   blocks; measured 3.9 vs 10 ms per column in blocks of 4).
