@@ -11,10 +11,10 @@ a mesh share one sparsity pattern, so this module calls CHOLMOD directly (ctypes
   the 100k sphere (0.48 vs 0.55 s) for 0.6 % more fill (:func:`metis_order`);
 - per matrix, a supernodal numeric factorization converted to a simplicial LL' factor with
   the zeros of relaxed amalgamation removed (0.16 s at 89k, 0.26 s with the reference BLAS;
-  see below): supernodal because it runs in
-  dense blocks, simplicial afterwards because CHOLMOD solves a few right-hand sides 2.5×
-  faster with a simplicial factor (the supernodal solve works through the BLAS on small
-  blocks; measured 3.9 vs 10 ms per column in blocks of 4).
+  see below): supernodal because it runs in dense blocks, simplicial afterwards because
+  CHOLMOD solves a few right-hand sides faster with a simplicial factor (the supernodal solve
+  works through the BLAS on small blocks; per column in blocks of 4, measured 3.9 vs 10 ms
+  with the reference BLAS, 4.6 vs 7.9 ms with OpenBLAS on the 100k sphere).
 
 The supernodal numeric factorization runs in CHOLMOD's calls to the BLAS (``dgemm_``,
 ``dsyrk_``, ``dtrsm_``, ``dpotrf_``), which cholespy's wheel binds to the Netlib reference
