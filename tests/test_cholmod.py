@@ -135,7 +135,13 @@ print(float(np.abs(C @ x - b).max() / np.abs(b).max()))
 """
 
 
-@pytest.mark.parametrize("first", ["", "import cholespy"])
+_NO_CVXOPT = (
+    "import importlib.util as u; f = u.find_spec; "
+    "u.find_spec = lambda name, *a: None if name == 'cvxopt' else f(name, *a)"
+)
+
+
+@pytest.mark.parametrize("first", ["", "import cholespy", _NO_CVXOPT])
 def test_cholmod_calls_cvxopts_openblas_unless_cholespy_came_first(first):
     import os
     import subprocess
@@ -148,6 +154,8 @@ def test_cholmod_calls_cvxopts_openblas_unless_cholespy_came_first(first):
     blas, residual = out[-2], float(out[-1])
     assert residual < 1e-12
     if first:
-        assert blas == "None"  # its BLAS calls were bound to the reference BLAS at import
+        # cholespy's BLAS calls were bound at its import, or there is no cvxopt: the
+        # reference BLAS, and the same solutions
+        assert blas == "None"
     elif sys.platform.startswith("linux"):
         assert os.path.basename(blas).startswith("libopenblas")
