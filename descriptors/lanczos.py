@@ -409,6 +409,8 @@ def block_krylov_schur(
             after = np.diag(M).real
             if np.all(after > _DGKS**2 * before):
                 break
+        else:
+            M = None  # every pass removed most of the norm (a deflation): CholQR measures W
         was_partial = partial
         BW = B @ W
         Wn, BQp, R = _chol_qr(W, BW, B, Q[:, :nq], rng, out=Q[:, nq : nq + bs], M=M)

@@ -380,3 +380,26 @@ def test_the_basis_is_never_read_before_it_is_written(torus, reference, monkeypa
     r = eigensolve(A, B, K, sig, method="block", **opts)
     assert rel(ref[chi][1].eigenvalues, r.eigenvalues) < 1e-10
     assert np.isfinite(r.eigenvectors).all() and r.residuals.max() <= 1e-9
+
+
+def test_when_every_pass_removes_most_of_the_norm_cholqr_measures_the_block(
+    torus, reference, monkeypatch
+):
+    """DGKS never satisfied: three passes every step, and the Gram matrix carried through
+    them is not trusted; CholQR measures the block itself, and the spectrum is unchanged."""
+    measured = []
+    chol_qr = lanczos._chol_qr
+
+    def spy(W, BW, B, Q, rng, out=None, M=None):
+        measured.append(M is None)
+        return chol_qr(W, BW, B, Q, rng, out=out, M=M)
+
+    monkeypatch.setattr(lanczos, "_chol_qr", spy)
+    monkeypatch.setattr(lanczos, "_DGKS", 1.0)  # after > before never holds
+    _, mats = torus
+    sig, ref = reference
+    A, B = mats["10"]
+    r = eigensolve(A, B, K, sig, method="block")
+    assert rel(ref["10"][1].eigenvalues, r.eigenvalues) < 1e-10
+    assert r.residuals.max() <= 1e-9
+    assert len(measured) > 2 and all(measured[1:])
