@@ -303,8 +303,8 @@ def _optimized_blas() -> str | None:
 
 def blas_library() -> str | None:
     """The optimized BLAS that CHOLMOD calls, or ``None`` for cholespy's reference BLAS."""
-    lib = load()
-    return getattr(lib, "blas", None) if lib is not None else _BLAS[0] if _BLAS else None
+    load()  # the BLAS is looked for first, whether or not the C interface is usable
+    return _BLAS[0]
 
 
 def load():
@@ -321,7 +321,6 @@ def load():
             if paths:
                 lib = ct.CDLL(paths[0])
                 _bind(lib)
-                lib.blas = _BLAS[0]
                 if not _layout_ok(lib):
                     lib = None
         except (ImportError, OSError, AttributeError):
