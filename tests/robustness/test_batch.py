@@ -306,7 +306,10 @@ def _wait_for_rows(proc: subprocess.Popen, out: Path, rows: int, timeout: float 
                 seen = len(shapes)
                 if seen:
                     assert set(spectra["shape"]) == set(shapes["id"])
-                    assert ShapeIndex.load(out).n_samples_ == seen
+                    # the indexer may land a batch between the two reads: the index holds at
+                    # least the rows read before it and at most those read after it
+                    n = ShapeIndex.load(out).n_samples_
+                    assert seen <= n <= len(IndexStore(out).read()[0])
             if seen >= rows:
                 return seen
         time.sleep(0.02)
