@@ -64,6 +64,8 @@ METHODS = ("auto", "block", "arpack")
 BLOCK_TOL = 1e-10
 # Pairs with a relative residual above this get one inverse-iteration step (see _polish).
 POLISH_RESIDUAL = 5e-10
+# Rows per block of the residual norms: a block of k = 50 columns fits in the core's L2.
+_RESIDUAL_ROWS = 2048
 
 
 class EigenSolverError(RuntimeError):
@@ -543,12 +545,21 @@ def _polish(A, B, lam, X, shift, fac):
 
 
 def _residual_norms(AX, BX, lam, shift) -> np.ndarray:
-    R = BX * lam[None, :]
-    np.subtract(AX, R, out=R)
+    # Row block by row block: the residual's block stays in cache, and there is no n x k
+    # temporary (40 MB at n = 100k, k = 50, whose fresh pages cost more than the arithmetic)
+    n, k = BX.shape
+    rr, bb = np.zeros(k), np.zeros(k)
+    buf = np.empty((min(n, _RESIDUAL_ROWS), k), dtype=np.result_type(AX, BX, lam))
+    for r0 in range(0, n, _RESIDUAL_ROWS):
+        r1 = min(n, r0 + _RESIDUAL_ROWS)
+        R, BXr = buf[: r1 - r0], BX[r0:r1]
+        np.multiply(BXr, lam[None, :], out=R)
+        np.subtract(AX[r0:r1], R, out=R)
+        rr += column_dots(R, R)
+        bb += column_dots(BXr, BXr)
     floor = max(abs(shift), 1e-8 * float(np.abs(lam).max(initial=0.0)))
-    # column norms without the n x k temporaries of np.linalg.norm
-    scale = np.maximum(np.abs(lam), floor) * np.sqrt(column_dots(BX, BX))
-    return np.sqrt(column_dots(R, R)) / np.where(scale > 0, scale, 1.0)
+    scale = np.maximum(np.abs(lam), floor) * np.sqrt(bb)
+    return np.sqrt(rr) / np.where(scale > 0, scale, 1.0)
 
 
 def _arpack(A, B, k, shift, fac, tol, v0, ncv, maxiter, attempts, t_start, clock) -> EigenResult:

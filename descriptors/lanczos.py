@@ -66,6 +66,15 @@ _SKIP_GROWN = 1e-9
 _SHADOW = 1e-9
 # Blocks with a Gram matrix better conditioned than this skip CholQR's orthogonality check.
 _CHOLQR_COND = 50.0
+# Products that sum over the n rows of tall blocks (the Gram–Schmidt coefficients Qᴴ W, the
+# Gram matrices of blocks, W − Q h) run in panels of rows whose part of the wider operand
+# holds at most this many bytes. OpenBLAS runs such a product with K = n 2x slower in one
+# call than in panels that fit the core's L2 cache: Wᵀ Q for a 100k x 125 basis and 4
+# columns took 11.4 ms in one call, 5.2-5.3 ms in panels of 1024-1536 rows and 11 ms again in
+# panels of 2048 (1.5 vs 2 MB); for 90 columns 7.3 ms against 3.5-3.7 ms in panels of
+# 1024-2048 rows (one thread, measured).
+_PANEL_BYTES = 1 << 20
+_PANEL_MAX_ROWS = 4096
 # Rows per block of the restart's in-place rotation: the block's product fits in cache.
 _ROTATE_ROWS = 512
 
@@ -79,6 +88,23 @@ def conj_t(X: np.ndarray) -> np.ndarray:
     return X.conj().T if np.iscomplexobj(X) else X.T
 
 
+def _panel_rows(width: int, itemsize: int) -> int:
+    """Rows per BLAS call in a product that sums over the rows of tall blocks (see _PANEL_BYTES)."""
+    return int(min(_PANEL_MAX_ROWS, max(256, _PANEL_BYTES // max(1, width * itemsize))))
+
+
+def tall_dot(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """``Xᴴ Y`` for tall blocks (n rows), summed over panels of rows (see _PANEL_BYTES)."""
+    n = X.shape[0]
+    rows = _panel_rows(max(X.shape[1], Y.shape[1]), max(X.itemsize, Y.itemsize))
+    if n <= 2 * rows:
+        return conj_t(X) @ Y
+    out = conj_t(X[:rows]) @ Y[:rows]
+    for r0 in range(rows, n, rows):
+        out += conj_t(X[r0 : r0 + rows]) @ Y[r0 : r0 + rows]
+    return out
+
+
 def _inner(Q: np.ndarray, W: np.ndarray) -> np.ndarray:
     """``Qᴴ W`` for an F-ordered basis block and a C-ordered block of a few columns.
 
@@ -86,7 +112,7 @@ def _inner(Q: np.ndarray, W: np.ndarray) -> np.ndarray:
     13.0 ms at n = 100k, 120 x 4, one thread, measured), and the conjugates are of the
     small blocks only.
     """
-    return conj_t(conj_t(W) @ Q)
+    return conj_t(tall_dot(W, Q))
 
 
 def _real_view(X: np.ndarray) -> np.ndarray | None:
@@ -104,8 +130,8 @@ def herm_dot(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
     """
     Xv, Yv = _real_view(X), _real_view(Y)
     if Xv is None or Yv is None:
-        return conj_t(X) @ Y
-    P = (Xv.T @ Yv).reshape(X.shape[1], 2, Y.shape[1], 2)
+        return tall_dot(X, Y)
+    P = tall_dot(Xv, Yv).reshape(X.shape[1], 2, Y.shape[1], 2)
     M = np.empty((X.shape[1], Y.shape[1]), dtype=np.complex128)
     M.real = P[:, 0, :, 0] + P[:, 1, :, 1]
     M.imag = P[:, 0, :, 1] - P[:, 1, :, 0]
@@ -133,8 +159,13 @@ def take_columns(X: np.ndarray, order: np.ndarray) -> np.ndarray:
 
 
 def _subtract(W: np.ndarray, Q: np.ndarray, h: np.ndarray) -> None:
-    """``W −= Q h`` in place, as ``(hᵀ Qᵀ)ᵀ``: 1.8× faster than ``Q @ h`` here (7.0 vs 12.7 ms)."""
-    W -= (h.T @ Q.T).T
+    """``W −= Q h`` in place, panel by panel of rows, each as ``(hᵀ Qᵀ)ᵀ`` (1.8× faster than
+    ``Q @ h`` here: 7.0 vs 12.7 ms)."""
+    n = W.shape[0]
+    rows = _panel_rows(Q.shape[1], Q.itemsize)
+    hT = h.T.astype(Q.dtype, copy=False)
+    for r0 in range(0, n, rows):
+        W[r0 : r0 + rows] -= (hT @ Q[r0 : r0 + rows].T).T
 
 
 def _remove(
@@ -150,7 +181,7 @@ def _remove(
     double-precision basis.
     """
     if np.abs(h).max(initial=0.0) <= _SHADOW * norms.min(initial=np.inf):
-        W -= (h.T.astype(Q32.dtype) @ Q32.T).T
+        _subtract(W, Q32, h)
     else:
         _subtract(W, Q, h)
 

@@ -319,6 +319,32 @@ def test_herm_dot_equals_the_conjugate_transpose_product():
 
 
 @pytest.mark.parametrize("dtype", [np.float64, np.complex128])
+def test_products_over_panels_of_rows_equal_the_single_products(dtype, monkeypatch):
+    def _close(got, ref):
+        return np.abs(got - ref).max() <= 1e-14 * np.abs(ref).max()
+
+    # panels of 256 rows: the 2000 rows are 7 full panels and a remainder
+    monkeypatch.setattr(lanczos, "_PANEL_BYTES", 256 * 8)
+    rng = np.random.default_rng(4)
+    n, m, b = 2000, 30, 4
+    Q = np.asfortranarray(lanczos._random((n, m), rng, dtype))
+    W = lanczos._random((n, b), rng, dtype)
+    assert lanczos._panel_rows(m, Q.itemsize) == 256
+    ref = Q.conj().T @ W
+    for X in (Q, Q[:, :1], Q[:, 5:]):
+        got = lanczos.tall_dot(W, X)
+        assert _close(got, W.conj().T @ X)
+    assert _close(lanczos._inner(Q, W), ref)
+    assert _close(lanczos.herm_dot(W, W), W.conj().T @ W)
+    h = lanczos._random((m, b), rng, dtype)
+    V = W.copy()
+    lanczos._subtract(V, Q, h)
+    assert _close(V, W - Q @ h)
+    # fewer rows than two panels: one product
+    assert _close(lanczos.tall_dot(W[:300], Q[:300]), W[:300].conj().T @ Q[:300])
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.complex128])
 def test_rounding_sized_components_go_through_the_single_precision_basis(dtype):
     rng = np.random.default_rng(3)
     n, m, b = 2000, 30, 4
