@@ -527,6 +527,10 @@ def _polish(A, B, lam, X, shift, fac):
         c = herm_dot(BX, Y)
         c[bad] = 0.0
         Y -= X @ c
+        # Y ≈ θ x with ‖x‖_B = 1: when the pass removed little of that (the other pairs are
+        # nearly exact), what it left is rounding of what it removed, and one pass is enough
+        if np.all(np.linalg.norm(c, axis=0) <= 0.5 / np.abs(lam[bad] - shift)):
+            break
     BY = B @ Y
     M = herm_dot(Y, BY)
     L = np.linalg.cholesky(0.5 * (M + conj_t(M)))

@@ -72,7 +72,9 @@ _CHOLQR_COND = 50.0
 # call than in panels that fit the core's L2 cache: Wᵀ Q for a 100k x 125 basis and 4
 # columns took 11.4 ms in one call, 5.2-5.3 ms in panels of 1024-1536 rows and 11 ms again in
 # panels of 2048 (1.5 vs 2 MB); for 90 columns 7.3 ms against 3.5-3.7 ms in panels of
-# 1024-2048 rows (one thread, measured).
+# 1024-2048 rows. W − Q h for 8 columns took 1.0 ms in one call, 0.47 ms in panels of 4096
+# rows; for 110 columns in single precision 11.1 against 7.2 ms in panels of 2048 rows (one
+# thread, measured).
 _PANEL_BYTES = 1 << 20
 _PANEL_MAX_ROWS = 4096
 # Rows per block of the restart's in-place rotation: the block's product fits in cache.
@@ -159,13 +161,12 @@ def take_columns(X: np.ndarray, order: np.ndarray) -> np.ndarray:
 
 
 def _subtract(W: np.ndarray, Q: np.ndarray, h: np.ndarray) -> None:
-    """``W −= Q h`` in place, panel by panel of rows, each as ``(hᵀ Qᵀ)ᵀ`` (1.8× faster than
-    ``Q @ h`` here: 7.0 vs 12.7 ms)."""
+    """``W −= Q h`` in place, panel by panel of rows (see _PANEL_BYTES)."""
     n = W.shape[0]
     rows = _panel_rows(Q.shape[1], Q.itemsize)
-    hT = h.T.astype(Q.dtype, copy=False)
+    h = h.astype(Q.dtype, copy=False)
     for r0 in range(0, n, rows):
-        W[r0 : r0 + rows] -= (hT @ Q[r0 : r0 + rows].T).T
+        W[r0 : r0 + rows] -= Q[r0 : r0 + rows] @ h
 
 
 def _remove(
@@ -373,7 +374,7 @@ def block_krylov_schur(
     ncv = min(n, max(ncv, k + 2 * b))
     if maxiter is None:
         maxiter = max(100, 40 * k // b)
-    cap = ncv + 2 * b
+    cap = ncv + b  # the basis grows to at most ncv + b columns before a restart
     # Column j of the F-ordered basis is contiguous, so Q[:, :m] is one contiguous block and
     # every product with it is a single BLAS-3 call without copies.
     nl = 0  # locked Ritz vectors at the front of Q
@@ -475,7 +476,7 @@ def block_krylov_schur(
                 f"block eigensolver converged {nl + nconv} of {k} eigenpairs in {steps} block "
                 f"solves (maxiter={maxiter}); try a larger ncv or maxiter"
             )
-        if nq + bs > cap - b:
+        if nq + bs > cap:
             # Thick restart: lock the converged leading pairs, keep the best active Ritz
             # vectors and the pending block.
             keep = min(ndone - nl - bs, max(ka + bs, (ncv + k) // 2 - nl))
