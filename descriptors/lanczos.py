@@ -66,17 +66,23 @@ _SKIP_GROWN = 1e-9
 _SHADOW = 1e-9
 # Blocks with a Gram matrix better conditioned than this skip CholQR's orthogonality check.
 _CHOLQR_COND = 50.0
-# Products that sum over the n rows of tall blocks (the Gram–Schmidt coefficients Qᴴ W, the
-# Gram matrices of blocks, W − Q h) run in panels of rows whose part of the wider operand
-# holds at most this many bytes. OpenBLAS runs such a product with K = n 2x slower in one
-# call than in panels that fit the core's L2 cache: Wᵀ Q for a 100k x 125 basis and 4
-# columns took 11.4 ms in one call, 5.2-5.3 ms in panels of 1024-1536 rows and 11 ms again in
-# panels of 2048 (1.5 vs 2 MB); for 90 columns 7.3 ms against 3.5-3.7 ms in panels of
-# 1024-2048 rows. W − Q h for 8 columns took 1.0 ms in one call, 0.47 ms in panels of 4096
-# rows; for 110 columns in single precision 11.1 against 7.2 ms in panels of 2048 rows (one
-# thread, measured).
+# Products over the n rows of tall blocks (the Gram–Schmidt coefficients Qᴴ W, the Gram
+# matrices of blocks, W − Q h) run in panels of rows, each panel's part of the wider operand
+# at most this many bytes. OpenBLAS runs such a product 2x slower in one call than in panels
+# that fit the core's L2 cache: Wᵀ Q for a 100k x 125 basis and 4 columns took 11.4 ms in one
+# call, 5.2-5.3 ms in panels of 1024-1536 rows and 11 ms again in panels of 2048 (1.5 vs
+# 2 MB); for 90 columns 7.3 ms against 3.5-3.7 ms in panels of 1024-2048 rows (one thread,
+# measured). W − Q h, the other way round (n rows out), also slows down past 2048 rows per
+# panel: for 100 columns in single precision 5.0 ms in panels of 2048 rows, 8.4 ms in panels
+# of 3072, 10.8 ms in one call; for 87 columns in double precision 8.4 against 16.4 ms; for 8
+# columns 0.49 ms in panels of 2048 rows against 1.0 ms in one call.
 _PANEL_BYTES = 1 << 20
-_PANEL_MAX_ROWS = 4096
+_SUBTRACT_ROWS = 2048
+# From this many basis columns on, W − Q h runs as one matrix-vector product per column of W
+# and panel (the panel stays in cache for the next): 4.0 against 5.0 ms for 100 columns in
+# single precision, 7.2 against 8.4 ms for 87 in double; for 8 to 20 columns the calls cost
+# more than they save (0.9-1.2 against 0.4-0.6 ms, measured).
+_GEMV_WIDTH = 64
 # Rows per block of the restart's in-place rotation: the block's product fits in cache.
 _ROTATE_ROWS = 512
 
@@ -90,9 +96,9 @@ def conj_t(X: np.ndarray) -> np.ndarray:
     return X.conj().T if np.iscomplexobj(X) else X.T
 
 
-def _panel_rows(width: int, itemsize: int) -> int:
-    """Rows per BLAS call in a product that sums over the rows of tall blocks (see _PANEL_BYTES)."""
-    return int(min(_PANEL_MAX_ROWS, max(256, _PANEL_BYTES // max(1, width * itemsize))))
+def _panel_rows(width: int, itemsize: int, most: int = 4096) -> int:
+    """Rows per BLAS call in a product over panels of rows of tall blocks (see _PANEL_BYTES)."""
+    return int(min(most, max(256, _PANEL_BYTES // max(1, width * itemsize))))
 
 
 def tall_dot(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
@@ -161,12 +167,22 @@ def take_columns(X: np.ndarray, order: np.ndarray) -> np.ndarray:
 
 
 def _subtract(W: np.ndarray, Q: np.ndarray, h: np.ndarray) -> None:
-    """``W −= Q h`` in place, panel by panel of rows (see _PANEL_BYTES)."""
-    n = W.shape[0]
-    rows = _panel_rows(Q.shape[1], Q.itemsize)
+    """``W −= Q h`` in place, panel by panel of rows (see _PANEL_BYTES and _GEMV_WIDTH)."""
+    n, b = W.shape
+    rows = _panel_rows(Q.shape[1], Q.itemsize, most=_SUBTRACT_ROWS)
     h = h.astype(Q.dtype, copy=False)
+    if Q.shape[1] < _GEMV_WIDTH:
+        for r0 in range(0, n, rows):
+            W[r0 : r0 + rows] -= Q[r0 : r0 + rows] @ h
+        return
+    hF = np.asfortranarray(h)
+    buf = np.empty((min(n, rows), b), dtype=Q.dtype)
     for r0 in range(0, n, rows):
-        W[r0 : r0 + rows] -= Q[r0 : r0 + rows] @ h
+        P = Q[r0 : r0 + rows]
+        out = buf[: P.shape[0]]
+        for c in range(b):
+            np.matmul(P, hF[:, c], out=out[:, c])
+        W[r0 : r0 + rows] -= out
 
 
 def _remove(
