@@ -46,7 +46,7 @@ from .lanczos import (
     column_dots,
     conj_t,
     herm_dot,
-    take_columns,
+    permute_columns,
 )
 
 log = logging.getLogger(__name__)
@@ -453,7 +453,7 @@ def _eigensolve_sparse(
                 )
                 lam = shift + 1.0 / theta
                 idx = np.argsort(lam)
-                lam, X = lam[idx], take_columns(X, idx)
+                lam, X = lam[idx], permute_columns(X, idx)
                 # a cluster as wide as the block may hide more copies of the eigenvalue
                 wide = largest_cluster(lam) >= block and k + 6 * block <= n
                 if not wide or method == "block":
@@ -545,7 +545,7 @@ def _polish(A, B, lam, X, shift, fac):
     res[bad] = _residual_norms(AY @ U, BY @ U, mu, shift)
     order = np.argsort(lam, kind="stable")
     log.debug("polished %d eigenpairs; max residual %.1e", bad.size, res.max())
-    return lam[order], np.ascontiguousarray(take_columns(X, order)), res[order]
+    return lam[order], np.ascontiguousarray(permute_columns(X, order)), res[order]
 
 
 def _residual_norms(AX, BX, lam, shift) -> np.ndarray:
@@ -596,6 +596,6 @@ def _arpack(A, B, k, shift, fac, tol, v0, ncv, maxiter, attempts, t_start, clock
             f"{ncv_try}; try a smaller k, a larger ncv or a different shift"
         )
     idx = np.argsort(lam)
-    lam, X = lam[idx], take_columns(X, idx)
+    lam, X = lam[idx], permute_columns(X, idx)
     res = residuals(_Timed(A, clock), Bt, lam, X, shift)
     return _result(lam, X, res, shift, fac, attempts, "arpack", t_start, clock)

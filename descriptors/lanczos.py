@@ -87,6 +87,15 @@ _GEMV_WIDTH = 64
 _ROTATE_ROWS = 512
 
 
+# The worst wanted Ritz residual, relative to its tolerance, fell by at most 7x per step on
+# the benchmark meshes (1e10 to 1 over 40-45 steps). Assuming at most this factor per step,
+# a Rayleigh–Ritz step is skipped while no pair can have converged since the last one
+# (restarts never skip it): 20-30 of 30-45 small eigenproblems fewer, the same steps.
+_RR_DECAY = 100.0
+# LAPACK's triangular inverse, without solve_triangular's checks (0.2 ms a call at b = 4)
+_TRTRI = {"d": sla.lapack.dtrtri, "D": sla.lapack.ztrtri}
+
+
 class KrylovError(RuntimeError):
     """The block Krylov–Schur iteration did not converge."""
 
@@ -159,11 +168,14 @@ def column_dots(W: np.ndarray, V: np.ndarray) -> np.ndarray:
     return np.einsum("ij,ij->j", W, V)
 
 
-def take_columns(X: np.ndarray, order: np.ndarray) -> np.ndarray:
-    """``X[:, order]``, without the copy (40 MB at n = 100k, k = 50) when ``order`` keeps them."""
-    if np.array_equal(order, np.arange(X.shape[1])):
-        return X
-    return X[:, order]
+def permute_columns(X: np.ndarray, order: np.ndarray) -> np.ndarray:
+    """``X[:, order]`` for a permutation ``order``, in place: only the columns that move are
+    copied (none, or a few swapped neighbours, after sorting eigenvalues that were nearly
+    sorted), where ``X[:, order]`` would copy all of X (40 MB at n = 100k, k = 50)."""
+    moved = np.flatnonzero(order != np.arange(X.shape[1]))
+    if moved.size:
+        X[:, moved] = X[:, order[moved]]
+    return X
 
 
 def _subtract(W: np.ndarray, Q: np.ndarray, h: np.ndarray) -> None:
@@ -237,7 +249,7 @@ def _chol_qr(
     if L is not None:
         # a b x b triangular inverse and one GEMM: cheaper than a triangular solve with n
         # right-hand sides, and as accurate at this size
-        Linv = sla.solve_triangular(L, np.eye(b), lower=True, check_finite=False)
+        Linv, _ = _TRTRI[L.dtype.char](L, lower=1)
         Li = dinv[:, None] * conj_t(Linv)
         # Wn F-ordered: it goes into the basis' columns
         if out is None:
@@ -414,6 +426,7 @@ def block_krylov_schur(
     Q32[:, nl : nl + b] = Wn
     loc0 = nl  # first column with structurally nonzero coefficients
     ratio = np.inf  # largest active |θ| over the k-th: how fast rounding along Q grows
+    worst, since = np.inf, 0  # the last Rayleigh–Ritz's worst residual / tolerance, steps since
     partial_ok, was_partial = True, False
     ndone, nq, steps = nl, nl + b, 0
     while True:
@@ -468,6 +481,9 @@ def block_krylov_schur(
         loc0, ndone, nq = ndone, nq, nq + bs
         if ndone < k:
             continue
+        since += 1
+        if worst > _RR_DECAY**since and nq + bs <= cap and steps < maxiter:
+            continue  # no pair can have converged yet, and no restart is due
         # Rayleigh–Ritz on the active part; locked pairs keep their θ.
         H = G[nl:ndone, nl:ndone]
         theta, Y = np.linalg.eigh(0.5 * (H + conj_t(H)))
@@ -479,6 +495,7 @@ def block_krylov_schur(
         res = np.linalg.norm(G[ndone:nq, nl:ndone] @ Y[:, :ka], axis=0)
         ok = res <= tol * np.abs(theta[:ka])
         nconv = ka if ok.all() else int(np.argmin(ok))
+        worst, since = float(np.max(res / np.maximum(tol * np.abs(theta[:ka]), 1e-300))), 0
         if nconv >= ka:
             # C-ordered: the products with A and B that follow read rows of X
             X = _reuse(Q32, (n, k), dtype)
@@ -486,7 +503,7 @@ def block_krylov_schur(
             X[:, nl:] = Q[:, nl:ndone] @ Y[:, :ka]
             th = np.concatenate([np.diag(G)[:nl].real, theta[:ka]])
             order = np.argsort(-np.abs(th), kind="stable")
-            return th[order], take_columns(X, order), steps
+            return th[order], permute_columns(X, order), steps
         if steps >= maxiter:
             raise KrylovError(
                 f"block eigensolver converged {nl + nconv} of {k} eigenpairs in {steps} block "

@@ -318,6 +318,17 @@ def test_herm_dot_equals_the_conjugate_transpose_product():
     )
 
 
+def test_permuting_columns_in_place_equals_taking_them():
+    rng = np.random.default_rng(5)
+    X0 = rng.standard_normal((40, 7))
+    swaps = np.arange(7)
+    swaps[[2, 3]] = [3, 2]
+    for order in (np.arange(7), swaps, rng.permutation(7)):
+        X = X0.copy()
+        assert lanczos.permute_columns(X, order) is X
+        assert np.array_equal(X, X0[:, order])
+
+
 @pytest.mark.parametrize("dtype", [np.float64, np.complex128])
 def test_products_over_panels_of_rows_equal_the_single_products(dtype, monkeypatch):
     def _close(got, ref):
