@@ -23,6 +23,9 @@ Where the dense work goes, and why it is shaped this way (measured at n = 100k, 
   of the basis (half the bytes of the second read); the coefficients are found in double.
 - The basis is bounded (thick restart); converged Ritz vectors are locked at a restart, so
   the restart's basis rotation only touches the active part.
+- Every product over the n rows of the basis runs in panels of rows that fit the core's L2
+  cache: OpenBLAS's kernel for these skinny products is twice as fast on such panels as in
+  one call (see _PANEL_BYTES), which brings the coefficients' read to the memory bandwidth.
 """
 
 from __future__ import annotations
@@ -403,8 +406,8 @@ def block_krylov_schur(
     if maxiter is None:
         maxiter = max(100, 40 * k // b)
     cap = ncv + b  # the basis grows to at most ncv + b columns before a restart
-    # Column j of the F-ordered basis is contiguous, so Q[:, :m] is one contiguous block and
-    # every product with it is a single BLAS-3 call without copies.
+    # Column j of the F-ordered basis is contiguous, so Q[:, :m] is one block and its panels
+    # of rows are views that BLAS takes without copies.
     nl = 0  # locked Ritz vectors at the front of Q
     if locked is not None:
         theta_l, X_l = np.asarray(locked[0], dtype=np.float64), np.asarray(locked[1])
