@@ -184,6 +184,8 @@ def permute_columns(X: np.ndarray, order: np.ndarray) -> np.ndarray:
 def _subtract(W: np.ndarray, Q: np.ndarray, h: np.ndarray) -> None:
     """``W −= Q h`` in place, panel by panel of rows (see _PANEL_BYTES and _GEMV_WIDTH)."""
     n, b = W.shape
+    if Q.shape[1] == 0:
+        return
     rows = _panel_rows(Q.shape[1], Q.itemsize, most=_SUBTRACT_ROWS)
     h = h.astype(Q.dtype, copy=False)
     if Q.shape[1] < _GEMV_WIDTH:
@@ -429,7 +431,7 @@ def block_krylov_schur(
     Q32[:, nl : nl + b] = Wn
     loc0 = nl  # first column with structurally nonzero coefficients
     ratio = np.inf  # largest active |θ| over the k-th: how fast rounding along Q grows
-    worst, since = np.inf, 0  # the last Rayleigh–Ritz's worst residual / tolerance, steps since
+    worst, since = 0.0, 0  # the last Rayleigh–Ritz's worst residual / tolerance, steps since
     partial_ok, was_partial = True, False
     ndone, nq, steps = nl, nl + b, 0
     while True:
