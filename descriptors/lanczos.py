@@ -84,7 +84,8 @@ _SUBTRACT_ROWS = 2048
 # From this many basis columns on, W − Q h runs as one matrix-vector product per column of W
 # and panel (the panel stays in cache for the next): 4.0 against 5.0 ms for 100 columns in
 # single precision, 7.2 against 8.4 ms for 87 in double; for 8 to 20 columns the calls cost
-# more than they save (0.9-1.2 against 0.4-0.6 ms, measured).
+# more than they save (0.9-1.2 against 0.4-0.6 ms, measured). A complex basis gains from a
+# quarter of this on: 1.4 against 2.2 ms for 30 columns in single precision at n = 20k.
 _GEMV_WIDTH = 64
 # Rows per block of the restart's in-place rotation: the block's product fits in cache.
 _ROTATE_ROWS = 512
@@ -108,15 +109,20 @@ def conj_t(X: np.ndarray) -> np.ndarray:
     return X.conj().T if np.iscomplexobj(X) else X.T
 
 
-def _panel_rows(width: int, itemsize: int, most: int = 4096) -> int:
-    """Rows per BLAS call in a product over panels of rows of tall blocks (see _PANEL_BYTES)."""
-    return int(min(most, max(256, _PANEL_BYTES // max(1, width * itemsize))))
+def _panel_rows(width: int, itemsize: int, most: int = 4096, narrow: int = 4) -> int:
+    """Rows per BLAS call in a product over panels of rows of tall blocks (see _PANEL_BYTES).
+
+    ``width`` columns of ``itemsize`` bytes in the wider operand; past 4 columns in the
+    narrower one the panels are smaller (see _PANEL_BYTES)."""
+    rows = _PANEL_BYTES * 4 // max(1, width * itemsize * max(4, narrow))
+    return int(min(most, max(256, rows)))
 
 
 def tall_dot(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
     """``Xᴴ Y`` for tall blocks (n rows), summed over panels of rows (see _PANEL_BYTES)."""
     n = X.shape[0]
-    rows = _panel_rows(max(X.shape[1], Y.shape[1]), max(X.itemsize, Y.itemsize))
+    w = sorted((X.shape[1], Y.shape[1]))
+    rows = _panel_rows(w[1], max(X.itemsize, Y.itemsize), narrow=w[0])
     if n <= 2 * rows:
         return conj_t(X) @ Y
     out = conj_t(X[:rows]) @ Y[:rows]
@@ -125,13 +131,32 @@ def tall_dot(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
     return out
 
 
+def _paired_rows(W: np.ndarray) -> np.ndarray:
+    """For a complex (n, b) block, the real (2n, 2b) block whose product with the real view
+    of a complex basis gives ``Qᴴ W``: rows 2i and 2i + 1 hold (Re w, Im w) and (Im w, −Re w)
+    of row i, column by column."""
+    n, b = W.shape
+    Wv = np.ascontiguousarray(W, dtype=np.complex128).view(np.float64)
+    Wr = np.empty((n, 2, 2 * b))
+    Wr[:, 0, :] = Wv
+    Wr[:, 1, 0::2] = Wv[:, 1::2]
+    np.negative(Wv[:, 0::2], out=Wr[:, 1, 1::2])
+    return Wr.reshape(2 * n, 2 * b)
+
+
 def _inner(Q: np.ndarray, W: np.ndarray) -> np.ndarray:
     """``Qᴴ W`` for an F-ordered basis block and a C-ordered block of a few columns.
 
     Written as ``(Wᴴ Q)ᴴ``: OpenBLAS streams the basis 1.4× faster in that form (9.4 vs
     13.0 ms at n = 100k, 120 x 4, one thread, measured), and the conjugates are of the
-    small blocks only.
+    small blocks only. A complex basis goes through a real product on its real view
+    (rows Re, Im of each row), against _paired_rows(W): OpenBLAS's real kernel on panels
+    takes 2.5 ms plus 0.6 ms to pair the rows, its complex one 6.2 ms (n = 20k, 100 x 4,
+    measured).
     """
+    if np.iscomplexobj(Q) and Q.dtype == np.complex128 and Q.T.flags.c_contiguous:
+        P = tall_dot(_paired_rows(W), Q.T.view(np.float64).T)
+        return (P[0::2] + 1j * P[1::2]).T
     return conj_t(tall_dot(W, Q))
 
 
@@ -188,7 +213,7 @@ def _subtract(W: np.ndarray, Q: np.ndarray, h: np.ndarray) -> None:
         return
     rows = _panel_rows(Q.shape[1], Q.itemsize, most=_SUBTRACT_ROWS)
     h = h.astype(Q.dtype, copy=False)
-    if Q.shape[1] < _GEMV_WIDTH:
+    if Q.shape[1] < (_GEMV_WIDTH // 4 if np.iscomplexobj(Q) else _GEMV_WIDTH):
         for r0 in range(0, n, rows):
             W[r0 : r0 + rows] -= Q[r0 : r0 + rows] @ h
         return

@@ -347,10 +347,13 @@ def test_products_over_panels_of_rows_equal_the_single_products(dtype, monkeypat
         assert _close(got, W.conj().T @ X)
     assert _close(lanczos._inner(Q, W), ref)
     assert _close(lanczos.herm_dot(W, W), W.conj().T @ W)
-    h = lanczos._random((m, b), rng, dtype)
-    V = W.copy()
-    lanczos._subtract(V, Q, h)
-    assert _close(V, W - Q @ h)
+    # both ways of W − Q h: narrow (one product per panel) and wide (one per column of W)
+    Qw = np.asfortranarray(lanczos._random((n, 70), rng, dtype))
+    for X in (Q[:, :8], Q, Qw):
+        h = lanczos._random((X.shape[1], b), rng, dtype)
+        V = W.copy()
+        lanczos._subtract(V, X, h)
+        assert _close(V, W - X @ h)
     # fewer rows than two panels: one product
     assert _close(lanczos.tall_dot(W[:300], Q[:300]), W[:300].conj().T @ Q[:300])
 
