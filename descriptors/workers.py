@@ -283,5 +283,13 @@ def solve_parallel(chis: list[str], workers: int, ctx, state: dict, progress) ->
                 if proc.exitcode is None:
                     proc.kill()
                 proc.join(timeout=5.0)
+            # A worker killed while it wrote a result leaves part of it in the result pipe,
+            # and the manager thread would wait for the rest forever: this process holds the
+            # pipe's other end (seen once in 40 interrupted runs under load). With that end
+            # closed too, the manager reads the end of the pipe, takes the pool as broken and
+            # stops, and shutdown can wait for it.
+            writer = getattr(getattr(pool, "_result_queue", None), "_writer", None)
+            if writer is not None:
+                writer.close()
             pool.shutdown(wait=True, cancel_futures=True)
     return out  # type: ignore[return-value]
