@@ -85,8 +85,12 @@ _SUBTRACT_ROWS = 2048
 # and panel (the panel stays in cache for the next): 4.0 against 5.0 ms for 100 columns in
 # single precision, 7.2 against 8.4 ms for 87 in double; for 8 to 20 columns the calls cost
 # more than they save (0.9-1.2 against 0.4-0.6 ms, measured). A complex basis gains from a
-# quarter of this on: 1.4 against 2.2 ms for 30 columns in single precision at n = 20k.
+# quarter of this on: 1.4 against 2.2 ms for 30 columns in single precision at n = 20k. A
+# basis part of at most _GEMV_BYTES stays in the last-level cache, where one product per
+# panel is the faster again: 0.45 against 0.80 ms for 100 columns in single precision at
+# n = 20k (8 MB), but 2.2 against 1.7-1.9 ms for 90 in double (14 MB).
 _GEMV_WIDTH = 64
+_GEMV_BYTES = 12 << 20
 # Rows per block of the restart's in-place rotation: the block's product fits in cache.
 _ROTATE_ROWS = 512
 
@@ -213,7 +217,8 @@ def _subtract(W: np.ndarray, Q: np.ndarray, h: np.ndarray) -> None:
         return
     rows = _panel_rows(Q.shape[1], Q.itemsize, most=_SUBTRACT_ROWS)
     h = h.astype(Q.dtype, copy=False)
-    if Q.shape[1] < (_GEMV_WIDTH // 4 if np.iscomplexobj(Q) else _GEMV_WIDTH):
+    narrow = Q.shape[1] < (_GEMV_WIDTH // 4 if np.iscomplexobj(Q) else _GEMV_WIDTH)
+    if narrow or n * Q.shape[1] * Q.itemsize <= _GEMV_BYTES:
         for r0 in range(0, n, rows):
             W[r0 : r0 + rows] -= Q[r0 : r0 + rows] @ h
         return
