@@ -91,12 +91,6 @@ _SUBTRACT_ROWS = 2048
 # n = 20k (8 MB), but 2.2 against 1.7-1.9 ms for 90 in double (14 MB).
 _GEMV_WIDTH = 64
 _GEMV_BYTES = 12 << 20
-# A restart keeps the Ritz vectors up to this many tenths of the way from k to ncv. Against
-# half the way, 3 tenths made the restarts' rotations cheaper for as many solves: dense work
-# 7-14 % less and the whole solve 2-6 % shorter on the 100k sphere, two 89k genus-2 bundles
-# and the 20k torus (233 vs 234, 193 and 197 vs 188 and 199, 185 vs 192 solves; medians of
-# 12 alternating runs); 4 tenths took 241 solves on the sphere.
-_KEEP = 3
 # Rows per block of the restart's in-place rotation: the block's product fits in cache.
 _ROTATE_ROWS = 512
 
@@ -553,7 +547,7 @@ def block_krylov_schur(
         if nq + bs > cap:
             # Thick restart: lock the converged leading pairs, keep the best active Ritz
             # vectors and the pending block.
-            keep = min(ndone - nl - bs, max(ka + bs, k + _KEEP * (ncv - k) // 10 - nl))
+            keep = min(ndone - nl - bs, max(ka + bs, (ncv + k) // 2 - nl))
             keep = max(keep, nconv)
             _rotate(Q, Q32, nl, ndone, Y[:, :keep])
             Gb = G[ndone:nq, nl:ndone] @ Y[:, :keep]
