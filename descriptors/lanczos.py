@@ -78,7 +78,9 @@ _CHOLQR_COND = 50.0
 # measured). W − Q h, the other way round (n rows out), also slows down past 2048 rows per
 # panel: for 100 columns in single precision 5.0 ms in panels of 2048 rows, 8.4 ms in panels
 # of 3072, 10.8 ms in one call; for 87 columns in double precision 8.4 against 16.4 ms; for 8
-# columns 0.49 ms in panels of 2048 rows against 1.0 ms in one call.
+# columns 0.49 ms in panels of 2048 rows against 1.0 ms in one call. With 8 columns on the
+# narrow side (a complex block's paired rows) the panels are half as tall: Wᵀ Q for 40k x 100
+# took 3.6 ms in panels of at most 1024 rows, 5.6 ms in panels of 1310 or more.
 _PANEL_BYTES = 1 << 20
 _SUBTRACT_ROWS = 2048
 # From this many basis columns on, W − Q h runs as one matrix-vector product per column of W
@@ -96,9 +98,10 @@ _ROTATE_ROWS = 512
 
 
 # The worst wanted Ritz residual, relative to its tolerance, fell by at most 7x per step on
-# the benchmark meshes (1e10 to 1 over 40-45 steps). Assuming at most this factor per step,
-# a Rayleigh–Ritz step is skipped while no pair can have converged since the last one
-# (restarts never skip it): 20-30 of 30-45 small eigenproblems fewer, the same steps.
+# the benchmark meshes (from 3e10-4e10 to below 1 over 30-44 steps). Assuming at most this
+# factor per step, a Rayleigh–Ritz step is skipped while no pair can have converged since the
+# last one (restarts never skip it): 14 small eigenproblems instead of 45 on the 100k sphere,
+# 10 instead of 31 on the 20k torus, in the same steps.
 _RR_DECAY = 100.0
 # LAPACK's triangular inverse, without solve_triangular's checks (0.2 ms a call at b = 4)
 _TRTRI = {"d": sla.lapack.dtrtri, "D": sla.lapack.ztrtri}
