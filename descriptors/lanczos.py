@@ -117,10 +117,8 @@ def conj_t(X: np.ndarray) -> np.ndarray:
 
 
 def _panel_rows(width: int, itemsize: int, most: int = 4096, narrow: int = 4) -> int:
-    """Rows per BLAS call in a product over panels of rows of tall blocks (see _PANEL_BYTES).
-
-    ``width`` columns of ``itemsize`` bytes in the wider operand; past 4 columns in the
-    narrower one the panels are smaller (see _PANEL_BYTES)."""
+    """Rows per BLAS call in a product over panels of rows of tall blocks (see _PANEL_BYTES):
+    ``width`` columns of ``itemsize`` bytes in the wider operand, ``narrow`` in the other."""
     rows = _PANEL_BYTES * 4 // max(1, width * itemsize * max(4, narrow))
     return int(min(most, max(256, rows)))
 
@@ -161,7 +159,7 @@ def _inner(Q: np.ndarray, W: np.ndarray) -> np.ndarray:
     takes 2.5 ms plus 0.6 ms to pair the rows, its complex one 6.2 ms (n = 20k, 100 x 4,
     measured).
     """
-    if np.iscomplexobj(Q) and Q.dtype == np.complex128 and Q.T.flags.c_contiguous:
+    if Q.dtype == np.complex128 and Q.T.flags.c_contiguous:
         P = tall_dot(_paired_rows(W), Q.T.view(np.float64).T)
         return (P[0::2] + 1j * P[1::2]).T
     return conj_t(tall_dot(W, Q))
@@ -220,8 +218,8 @@ def _subtract(W: np.ndarray, Q: np.ndarray, h: np.ndarray) -> None:
         return
     rows = _panel_rows(Q.shape[1], Q.itemsize, most=_SUBTRACT_ROWS)
     h = h.astype(Q.dtype, copy=False)
-    narrow = Q.shape[1] < (_GEMV_WIDTH // 4 if np.iscomplexobj(Q) else _GEMV_WIDTH)
-    if narrow or n * Q.shape[1] * Q.itemsize <= _GEMV_BYTES:
+    wide = Q.shape[1] >= (_GEMV_WIDTH // 4 if np.iscomplexobj(Q) else _GEMV_WIDTH)
+    if not wide or n * Q.shape[1] * Q.itemsize <= _GEMV_BYTES:
         for r0 in range(0, n, rows):
             W[r0 : r0 + rows] -= Q[r0 : r0 + rows] @ h
         return

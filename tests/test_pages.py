@@ -32,7 +32,7 @@ _FAULTS = """
 import json, resource
 import numpy as np
 from descriptors import pages
-switch = getattr(getattr(np, "_core", np.core).multiarray, "_set_madvise_hugepage", None)
+switch = getattr((getattr(np, "_core", None) or np.core).multiarray, "_set_madvise_hugepage", None)
 if switch is not None:
     switch(False)  # numpy's huge-page advice off, as the command line has it
 def faults_writing(X):
