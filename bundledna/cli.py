@@ -34,7 +34,7 @@ class UsageError(Exception):
 
 
 def _user_errors() -> tuple[type[BaseException], ...]:
-    from descriptors.eigen import EigenSolverError
+    from descriptors.linalg.eigen import EigenSolverError
 
     return (
         UsageError,
@@ -68,7 +68,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from descriptors.workers import retain_freed_memory, skip_hugepage_advice
+    from descriptors.bundles.workers import retain_freed_memory, skip_hugepage_advice
 
     retain_freed_memory()  # bundle after bundle reuses the same memory (see there)
     skip_hugepage_advice()  # no compaction stall on the first touch of large arrays
@@ -84,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     # what --weld merged belongs to the summary the user asked for, whatever the log level:
     # its own handler prints it as a plain stderr line
-    weld_log = logging.getLogger("descriptors.weld")
+    weld_log = logging.getLogger("descriptors.mesh.weld")
     weld_report = logging.StreamHandler(sys.stderr)
     weld_report.setFormatter(logging.Formatter("%(message)s"))
     weld_log.addHandler(weld_report)

@@ -56,7 +56,7 @@ NOISE = 0.25
 
 def _torus(r: float, nu: int, nv: int, phase: float):
     """Torus of revolution with the sampling grid shifted by ``phase`` cells (same surface)."""
-    from experiments.shapes import torus_of_revolution
+    from descriptors.surfaces.shapes import torus_of_revolution
 
     V, F = torus_of_revolution(1.0, r, nu, nv)
     # shift the sampling along both angles: a new vertex set on the same surface
@@ -75,7 +75,7 @@ def base_shape(cls: str, quick: bool, seed: int | None):
     V : (n, 3) array
     F : (m, 3) int array
     """
-    from experiments.shapes import genus_surface
+    from descriptors.surfaces.shapes import genus_surface
 
     res = {1: 16, 2: 12, 3: 10} if quick else {1: 24, 2: 18, 3: 14}
     nu, nv = (36, 12) if quick else (60, 20)
@@ -106,7 +106,7 @@ def make_member(cls: str, j: int, quick: bool, seed: int):
     kind : str
         The variant kind.
     """
-    from experiments.shapes import add_noise, bend, remesh, rigid_motion, scale
+    from descriptors.surfaces.shapes import add_noise, bend, remesh, rigid_motion, scale
 
     kind = VARIANTS[j % len(VARIANTS)]
     s = seed * 100_003 + sorted(GENUS).index(cls) * 1009 + j

@@ -51,9 +51,9 @@ import numpy as np
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
-from descriptors.bundle import holonomy, vertex_signs
-from descriptors.mesh import edge_graph
-from descriptors.spectra import BundleProblem, Spectra, load_mesh, prepare, solve_bundles
+from descriptors.bundles.solve import BundleProblem, Spectra, load_mesh, prepare, solve_bundles
+from descriptors.discretization.gauge import holonomy, vertex_signs
+from descriptors.mesh.validate import edge_graph
 from experiments.data import MESHES
 
 log = logging.getLogger(__name__)
@@ -198,14 +198,15 @@ class Case:
 
 
 def genus_case(genus: int, resolution: int) -> Case:
-    """Thicken the last handle of :func:`experiments.shapes.genus_surface` at its outer side.
+    """Thicken the last handle of :func:`descriptors.surfaces.shapes.genus_surface` at its outer
+    side.
 
     The handle is the torus of core radius 1 and tube radius 0.35 centred at
     ``x = (genus − 1)·0.9``; the bump (radius 0.8, amplitude 0.15) is centred on the core circle
     at its outermost point ``(c + 1, 0, 0)``, inside the tube, so on the surface (0.35 away) the
     largest offset is 0.15·(1 − (0.35/0.8)²)³ ≈ 0.08, about 23 % of the tube radius.
     """
-    from experiments.shapes import genus_surface
+    from descriptors.surfaces.shapes import genus_surface
 
     V, F = genus_surface(genus, resolution)
     c = (genus - 1) * 0.9
@@ -385,7 +386,7 @@ def case_spectra(
     RuntimeError
         If the tube loop is null-homologous, or a frame's labels cannot be matched.
     """
-    from experiments.shapes import add_noise, remesh
+    from descriptors.surfaces.shapes import add_noise, remesh
 
     say = progress or (lambda msg: None)
     frames = thickening_frames(case.V, case.F, case.center, case.radius, case.amount, n_frames)

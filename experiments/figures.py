@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from descriptors.spectra import load_mesh, prepare, solve_bundles
+from descriptors.bundles.solve import load_mesh, prepare, solve_bundles
 from experiments.data import MESHES
 from experiments.deformation import holonomies
 
@@ -55,7 +55,7 @@ def _rel_err(lam: np.ndarray, ref: np.ndarray) -> np.ndarray:
 
 
 def _flat_cases(res: int):
-    from experiments import shapes as S
+    from descriptors.surfaces import shapes as S
 
     a, b = 1.0, 1.3
     n1, n2 = res, int(round(res * 1.3)) // 2 * 2
@@ -112,9 +112,9 @@ def validation_table(out: str | os.PathLike, quick: bool = False, k: int = K_VAL
         eigenvalues, ``bundles`` matched, and the observed ``rate`` against the previous
         resolution (log error / log h).
     """
-    from descriptors.sturm_liouville import torus_of_revolution_eigenvalues
+    from descriptors.surfaces.shapes import torus_loops, torus_of_revolution
+    from descriptors.surfaces.sturm_liouville import torus_of_revolution_eigenvalues
     from experiments.report import markdown_table, write_json
-    from experiments.shapes import torus_loops, torus_of_revolution
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -248,9 +248,9 @@ def fig7_spectra(out: str | os.PathLike, quick: bool = False, k: int = 30) -> di
     Writes ``fig7_spectra.png`` (λ_i vs i per bundle, and the spectra as bar codes),
     ``fig7_shape.png`` (the shape with its generator loops) and ``fig7_spectra.csv/json``.
     """
+    from descriptors.surfaces.shapes import genus_surface
     from experiments.render import render_scalar
     from experiments.report import write_json
-    from experiments.shapes import genus_surface
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -338,7 +338,7 @@ def _surface_with_boundary(shared: bool):
         V, F = load_mesh(path)
         V, F = igl.upsample(V, F)  # smoother pictures; the geometry (flat faces) is unchanged
         return V, F, "eight-hole.off (once midpoint-upsampled)"
-    from experiments.shapes import genus_surface
+    from descriptors.surfaces.shapes import genus_surface
 
     V, F = genus_surface(2, 24)
     keep = np.linalg.norm(V[F].mean(axis=1) - np.array([1.9, 0.0, 0.0]), axis=1) > 0.3

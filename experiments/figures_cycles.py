@@ -4,7 +4,7 @@ Each ``fig_*`` function writes PNGs into ``out_dir`` and returns a dict of the r
 (eigenvalues, cycle lengths, classes), which :func:`main` also writes as ``cycles_figures.json``.
 The real meshes of ``data/meshes`` are used (see :mod:`experiments.data`); where one is
 missing, a generated surface stands in (a torus of revolution, and
-``experiments.shapes.genus_surface`` for genus 2–4).
+``descriptors.surfaces.shapes.genus_surface`` for genus 2–4).
 
 Usage: ``python -m experiments.figures_cycles OUT_DIR``.
 """
@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from descriptors.nodal import bundle_zero_set, geometry_aware_generators
-from descriptors.spectra import load_mesh, prepare, solve_bundles
+from descriptors.bundles.solve import load_mesh, prepare, solve_bundles
+from descriptors.signatures.zero_sets import bundle_zero_set, geometry_aware_generators
 from experiments.data import MESHES
 
 from .render import render_panels
@@ -45,7 +45,7 @@ def _mesh(name: str, genus_fallback: int | None = None):
         V, F = load_mesh(path)
         view, up = VIEWS.get(name, ((20.0, -60.0), "z"))
         return name, V, F, view, up
-    from . import shapes
+    from descriptors.surfaces import shapes
 
     if genus_fallback in (None, 1):
         V, F = shapes.torus_of_revolution(1.0, 0.4, 80, 32)

@@ -16,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-from descriptors.heat import auto_times, spectra_hks
-from descriptors.spectra import load_mesh, prepare, solve_bundles
+from descriptors.bundles.solve import load_mesh, prepare, solve_bundles
+from descriptors.signatures.heat import auto_times, spectra_hks
+from descriptors.surfaces.shapes import torus_of_revolution
 from experiments.data import MESHES
 
 from .render import render_panels
-from .shapes import torus_of_revolution
 
 log = logging.getLogger(__name__)
 

@@ -1,6 +1,7 @@
 """Fuzz the mesh readers: mutated OBJ/OFF/PLY/STL files must give a mesh or a MeshError.
 
-    python -m experiments.fuzz_reader --seconds 300            # fuzz descriptors.mesh_io.read_mesh
+    python -m experiments.fuzz_reader --seconds 300            # fuzz
+    descriptors.mesh.readers.read_mesh
     python -m experiments.fuzz_reader --seconds 30 --target igl   # show libigl's own failures
     python -m experiments.fuzz_reader --make-seeds              # (re)write the seed files
 
@@ -78,8 +79,8 @@ def _worker(target: str) -> None:
     import logging
 
     logging.disable(logging.CRITICAL)
-    from descriptors.mesh import MeshError, validate_mesh
-    from descriptors.mesh_io import read_mesh
+    from descriptors.mesh.readers import read_mesh
+    from descriptors.mesh.validate import MeshError, validate_mesh
 
     if target == "igl":
         import igl
@@ -186,7 +187,7 @@ def make_seeds(folder: Path = SEEDS) -> list[Path]:
     import igl
     import numpy as np
 
-    from experiments.shapes import sphere, torus_of_revolution
+    from descriptors.surfaces.shapes import sphere, torus_of_revolution
 
     folder.mkdir(parents=True, exist_ok=True)
     tet_v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
@@ -384,7 +385,7 @@ def main(argv: list[str] | None = None) -> int:
         "--target",
         choices=("reader", "igl"),
         default="reader",
-        help="reader: descriptors.mesh_io (default); igl: libigl read + cotmatrix",
+        help="reader: descriptors.mesh.readers (default); igl: libigl read + cotmatrix",
     )
     ap.add_argument(
         "--out",

@@ -1,11 +1,12 @@
 """Holonomy phases of a flat U(1) bundle mapped onto the generators of each mesh.
 
-:func:`descriptors.holonomy.holonomy_spectrum` takes one phase per generator of *its* problem,
+:func:`descriptors.bundles.holonomy.holonomy_spectrum` takes one phase per generator of *its*
+problem,
 and every frame, noise draw and remeshing has its own tree–cotree generators. The bundle is
 therefore fixed by its holonomies along a basis of reference loops (frame 1's generator loops,
 as in the deformation experiment; on a remeshing, those loops transferred with
 :func:`experiments.deformation.transfer_loop`). On each mesh, E (row j: the
-:func:`~descriptors.holonomy.loop_exponents` of reference loop j) is an integer matrix with
+:func:`~descriptors.bundles.holonomy.loop_exponents` of reference loop j) is an integer matrix with
 ``E a = h`` (mod 1) for the generator phases ``a`` and the reference holonomies ``h``; it must be
 unimodular (the loops a basis of H_1 over the integers), and then ``a = E⁻¹ h`` is an integer
 transform, well defined mod 1.
@@ -28,12 +29,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from descriptors.holonomy import (
+from descriptors.bundles.holonomy import (
     loop_exponents,
     problem_structure,
 )
-from descriptors.spectra import BundleProblem
-from descriptors.topology import all_chis, transition_set
+from descriptors.bundles.solve import BundleProblem
+from descriptors.topology.generators import all_chis, transition_set
 from experiments.deformation import (
     holonomies,
 )

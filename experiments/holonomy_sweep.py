@@ -19,7 +19,8 @@ trivial bundle (t = 0) drops its λ₀ = 0; for t > 0 the first eigenvalue is po
 cross-validation may then prefer the Euclidean one). SNR_t = d_t / spread with the spread over
 noise draws (fold B; (k, metric) chosen per phase by the largest mean SNR on fold A) and over
 remeshings of frame 1. The real end bundles go through the same pipeline with their spectra
-from :func:`descriptors.spectra.solve_bundles` (the real solver), and must agree with the sweep's
+from :func:`descriptors.bundles.solve.solve_bundles` (the real solver), and must agree with the
+sweep's
 t = 0 and ½ entries.
 """
 
@@ -34,11 +35,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from descriptors.holonomy import (
+from descriptors.bundles.holonomy import (
     holonomy_spectrum,
     real_chi,
 )
-from descriptors.spectra import BundleProblem, prepare, solve_bundles
+from descriptors.bundles.solve import BundleProblem, prepare, solve_bundles
 from experiments.deformation import (
     K_GRID,
     KITTEN,
@@ -345,7 +346,7 @@ def run_sweep(
     PhaseMappingError
         On frame 1, any frame or any noise draw (remeshings that fail are left out).
     """
-    from experiments.shapes import add_noise, remesh
+    from descriptors.surfaces.shapes import add_noise, remesh
 
     phases = _check_phases(phases)
     if n_frames < 2:

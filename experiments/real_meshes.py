@@ -84,7 +84,7 @@ def max_relative_difference(spectra, reference) -> float:
 
 def mesh_row(path: Path, k: int, max_beta: int) -> dict:
     """Spectra summary of one mesh: topology, first eigenvalue·area per bundle, timing."""
-    from descriptors.spectra import load_mesh, prepare, solve_bundles
+    from descriptors.bundles.solve import load_mesh, prepare, solve_bundles
 
     t0 = time.perf_counter()
     V, F = load_mesh(path)
@@ -123,9 +123,9 @@ def mesh_row(path: Path, k: int, max_beta: int) -> dict:
 
 def weld_check(path: Path, k: int) -> list[dict]:
     """The mesh broken into a soup and along a seam, welded back, compared with the original."""
-    from descriptors.mesh import MeshError
-    from descriptors.spectra import bundle_spectra, load_mesh, prepare, solve_bundles
-    from descriptors.weld import weld_vertices
+    from descriptors.bundles.solve import bundle_spectra, load_mesh, prepare, solve_bundles
+    from descriptors.mesh.validate import MeshError
+    from descriptors.mesh.weld import weld_vertices
 
     V, F = load_mesh(path)
     reference = bundle_spectra(V, F, k=k)

@@ -83,11 +83,11 @@ def cotan_spectrum(V: np.ndarray, F: np.ndarray, k: int) -> tuple[np.ndarray, fl
 def _baseline_one(path: str, k: int) -> tuple[np.ndarray, float]:
     from threadpoolctl import threadpool_limits
 
-    from descriptors.mesh import validate_mesh
-    from descriptors.mesh_io import read_mesh
+    from descriptors.mesh.readers import read_mesh
+    from descriptors.mesh.validate import validate_mesh
 
     # the index already reported each mesh's validation warnings; do not repeat them here
-    mesh_log = logging.getLogger("descriptors.mesh")
+    mesh_log = logging.getLogger("descriptors.mesh.validate")
     level = mesh_log.level
     mesh_log.setLevel(logging.ERROR)
     try:
@@ -207,7 +207,7 @@ def tolerant_distances(
     -------
     (q, n) array
     """
-    from descriptors.shape_dna import transform
+    from descriptors.signatures.shape_dna import transform
 
     beta = np.asarray(beta, dtype=np.int64)
     full = [transform(np.asarray(x, dtype=np.float64).ravel(), metric) for x in X]
@@ -547,9 +547,9 @@ def write_shared_dataset(
 
     import igl
 
-    from descriptors.mesh import validate_mesh
-    from descriptors.mesh_io import read_mesh
-    from experiments.shapes import add_noise, bend, remesh, rigid_motion
+    from descriptors.mesh.readers import read_mesh
+    from descriptors.mesh.validate import validate_mesh
+    from descriptors.surfaces.shapes import add_noise, bend, remesh, rigid_motion
 
     if not meshes.is_dir():
         return None

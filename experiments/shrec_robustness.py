@@ -136,8 +136,8 @@ def base_mesh(path: str | os.PathLike, target_vertices: int) -> tuple[np.ndarray
     """Read, validate, orient and (when larger) decimate a base mesh to ~``target_vertices``."""
     import igl
 
-    from descriptors.mesh import validate_mesh
-    from descriptors.mesh_io import read_mesh
+    from descriptors.mesh.readers import read_mesh
+    from descriptors.mesh.validate import validate_mesh
     from experiments.transforms import oriented
 
     V, F = read_mesh(path)
@@ -291,7 +291,7 @@ def hks_descriptor(trivial: np.ndarray, k: int, n: int = HKS_TIMES) -> np.ndarra
     On a unit-area surface the area-averaged HKS equals the heat trace, so this is the HKS
     averaged over the surface; scaling the shape leaves it unchanged.
     """
-    from descriptors.heat import heat_trace
+    from descriptors.signatures.heat import heat_trace
 
     return heat_trace(np.asarray(trivial, dtype=float)[:k], hks_times(k, n))
 
@@ -305,7 +305,7 @@ def bundle_heat_traces(
     bundle (β = 0). The mean runs over the bundles the index solved: all 2^β − 1 nontrivial
     ones up to the cap, the lowest-8 beyond.
     """
-    from descriptors.heat import heat_trace
+    from descriptors.signatures.heat import heat_trace
 
     t = hks_times(k, n)
     groups = dict(tuple(spectra.groupby("shape", sort=False)))

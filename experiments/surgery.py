@@ -13,7 +13,7 @@ import igl
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
-from descriptors.mesh import edge_graph
+from descriptors.mesh.validate import edge_graph
 from experiments.transforms import (
     ATTEMPTS,
     TransformError,
@@ -79,7 +79,8 @@ def close_handle(
     """Cut a handle along a short non-separating loop and cap both holes (genus − 1).
 
     The candidate loops are the tree–cotree generator loops of
-    :func:`descriptors.topology.tree_cotree` (shortest-path variant) with their tails removed,
+    :func:`descriptors.topology.generators.tree_cotree` (shortest-path variant) with their tails
+    removed,
     shortest first (on a surface with boundary: the loops of the surface with its boundary
     capped that stay off the caps). The faces touching the vertices within ``strength`` rings
     of the loop (ring 1: the loop itself) are removed and the two new boundary loops are

@@ -3,7 +3,7 @@
 Every transformation is a function ``f(V, F, strength, rng) -> (V, F)``: plain arrays in and
 out, ``strength`` an integer in ``1..5`` (larger is stronger), ``rng`` a
 ``numpy.random.Generator`` that makes the result reproducible. The output is a valid manifold
-mesh (one component, no unreferenced vertices) that :func:`descriptors.spectra.prepare`
+mesh (one component, no unreferenced vertices) that :func:`descriptors.bundles.solve.prepare`
 accepts; a transformation that cannot produce one raises :class:`TransformError`.
 
 Transformations (:data:`TRANSFORMS`)
@@ -14,11 +14,11 @@ Transformations (:data:`TRANSFORMS`)
     one's centroid by ``12° × strength``, and ARAP moves the rest.
 ``remesh``
     Midpoint subdivision, a tangential jitter and edge-collapse decimation
-    (:func:`experiments.shapes.remesh`) to ``REMESH_FRACTIONS[strength - 1]`` of the face
+    (:func:`descriptors.surfaces.shapes.remesh`) to ``REMESH_FRACTIONS[strength - 1]`` of the face
     count: strength 1 keeps the count with new connectivity, 5 keeps 30 % of the faces.
 ``noise``
     Gaussian displacement along the vertex normals, σ = ``0.1 × strength`` mean edge lengths
-    (:func:`experiments.shapes.add_noise`).
+    (:func:`descriptors.surfaces.shapes.add_noise`).
 ``shot_noise``
     ``0.4 % × strength`` of the vertices (at least one) pushed out along their normal by
     ``SHOT_AMPLITUDE`` = 4 mean edge lengths.
@@ -52,7 +52,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
-from descriptors.mesh import edge_graph
+from descriptors.mesh.validate import edge_graph
 
 TRANSFORMS = (
     "isometry",
@@ -150,7 +150,7 @@ def boundary_loops(F: np.ndarray) -> list[np.ndarray]:
 
 def _facts(V: np.ndarray, F: np.ndarray):
     """``MeshInfo`` and generators of a mesh that must pass validation."""
-    from descriptors.spectra import prepare
+    from descriptors.bundles.solve import prepare
 
     try:
         return prepare(V, F)
@@ -240,7 +240,7 @@ def remesh(
     V2, F2 : arrays
         A new triangulation of the same surface (same Euler characteristic).
     """
-    from experiments.shapes import remesh as subdivide_and_decimate
+    from descriptors.surfaces.shapes import remesh as subdivide_and_decimate
 
     s = _check_strength(strength)
     V, F = _arrays(V, F)
@@ -267,7 +267,7 @@ def noise(
     -------
     V2, F2 : arrays
     """
-    from experiments.shapes import add_noise
+    from descriptors.surfaces.shapes import add_noise
 
     s = _check_strength(strength)
     V, F = _arrays(V, F)

@@ -140,9 +140,9 @@ def bundle_view(
     import plotly.colors
     import plotly.graph_objects as go
 
-    from descriptors.heat import auto_times, spectra_hks
-    from descriptors.nodal import bundle_zero_set, nontrivial_chis
-    from descriptors.spectra import prepare, solve_bundles
+    from descriptors.bundles.solve import prepare, solve_bundles
+    from descriptors.signatures.heat import auto_times, spectra_hks
+    from descriptors.signatures.zero_sets import bundle_zero_set, nontrivial_chis
 
     problem = prepare(V, F)
     if problem.beta == 0:
@@ -381,7 +381,7 @@ def write_view(
     """
     import plotly.io as pio
 
-    from descriptors.spectra import load_mesh
+    from descriptors.bundles.solve import load_mesh
     from experiments.report import write_json
 
     out = Path(out)
@@ -392,7 +392,7 @@ def write_view(
         label = path.name
         view, up = KITTEN_VIEW if path.name == "kitten.off" else ((20.0, -60.0), "z")
     else:
-        from experiments.shapes import torus_of_revolution
+        from descriptors.surfaces.shapes import torus_of_revolution
 
         V, F = torus_of_revolution(1.0, 0.4, 80, 32)
         label, view, up = "torus of revolution R=1 r=0.4", (45.0, -60.0), "z"

@@ -109,7 +109,7 @@ def compute_shape(key: str, path: str, params: dict) -> dict:
     params : dict
         :meth:`IndexParams.as_dict` (a plain dict, so the task travels cheaply to workers),
         and optionally ``"bundle_workers"``: processes solving the shape's bundles (the
-        ``workers`` of :func:`descriptors.spectra.solve_bundles`; default 1, serial).
+        ``workers`` of :func:`descriptors.bundles.solve.solve_bundles`; default 1, serial).
 
     Returns
     -------
@@ -119,11 +119,11 @@ def compute_shape(key: str, path: str, params: dict) -> dict:
     """
     from threadpoolctl import threadpool_limits
 
-    from descriptors.lowest_bundles import lowest_bundles, lowest_descriptor
-    from descriptors.mesh_io import read_mesh
-    from descriptors.shape_dna import required_k, shape_dna
-    from descriptors.spectra import prepare, solve_bundles
-    from descriptors.weld import weld_vertices
+    from descriptors.bundles.solve import prepare, solve_bundles
+    from descriptors.mesh.readers import read_mesh
+    from descriptors.mesh.weld import weld_vertices
+    from descriptors.signatures.lowest_bundles import lowest_bundles, lowest_descriptor
+    from descriptors.signatures.shape_dna import required_k, shape_dna
 
     p = IndexParams.from_dict(params)
     t0 = time.perf_counter()
@@ -449,7 +449,7 @@ def build_index(
         Shapes computed at the same time in local worker processes (joblib/loky); ``-1`` =
         all cores. With more than one, each shape's bundles are solved serially in its
         worker; with 1, shapes are computed one by one and each shape's bundles are solved
-        in parallel on all cores (:func:`descriptors.spectra.solve_bundles`).
+        in parallel on all cores (:func:`descriptors.bundles.solve.solve_bundles`).
     scheduler : str or distributed.Client, optional
         Address of a Dask scheduler (``tcp://host:8786``) or a client; overrides ``jobs``.
         Workers must see the mesh files at the same paths.

@@ -11,7 +11,7 @@ Multi-bundle descriptors of shapes with different first Betti number β have dif
 2. a query is answered from its own β group first, by the distance between full descriptors;
 3. shapes of any other β rank **after all** same-β shapes, ordered by the distance between the
    common prefix of the descriptors — the trivial block (the first ``k`` values, with which
-   every form starts, see :mod:`descriptors.shape_dna`), i.e. classic Shape-DNA.
+   every form starts, see :mod:`descriptors.signatures.shape_dna`), i.e. classic Shape-DNA.
 
 Each result says whether it is a same-β match (``same_beta``), and its ``distance`` is the one
 that ranked it (full descriptor or trivial block). With ``group_by_beta=False`` (the default for
@@ -39,7 +39,7 @@ import numpy as np
 import pandas as pd
 from sklearn.neighbors import NearestNeighbors
 
-from descriptors.shape_dna import METRICS, transform
+from descriptors.signatures.shape_dna import METRICS, transform
 
 from .store import IndexParams, IndexStore, IndexStoreError
 
@@ -308,7 +308,7 @@ class ShapeIndex:
         were not welded: welding changes the vertex list, not the surface, so the descriptor
         stays comparable. ``None`` keeps the index's own setting.
         """
-        from descriptors.weld import weld_tolerance
+        from descriptors.mesh.weld import weld_tolerance
 
         from .indexing import compute_shape
 

@@ -112,7 +112,7 @@ class IndexParams:
     order : int
         Lagrange element order.
     normalization : str
-        ``area``, ``weyl`` or ``none`` (see :mod:`descriptors.shape_dna`).
+        ``area``, ``weyl`` or ``none`` (see :mod:`descriptors.signatures.shape_dna`).
     reweight : bool
     bc : str
         Boundary condition (``neumann`` or ``dirichlet``).
@@ -123,7 +123,8 @@ class IndexParams:
         eigenproblems per shape would be too many) but the ``lowest`` form, and a note.
     lowest : int
         ``multi`` only, past ``max_beta``: the descriptor pools the spectra of the ``lowest``
-        nontrivial bundles of smallest λ₀ (:func:`descriptors.lowest_bundles.lowest_bundles`,
+        nontrivial bundles of smallest λ₀
+        (:func:`descriptors.signatures.lowest_bundles.lowest_bundles`,
         O(β² + lowest · β + lowest²) one-eigenpair solves), form ``lowest-M``. 0: the
         trivial descriptor only, as before this parameter existed (manifests without it read
         as 0, so older indexes keep their meaning).
@@ -131,7 +132,7 @@ class IndexParams:
         Keep the largest component of multi-component meshes instead of failing.
     weld : float or None
         Merge vertices closer than this fraction of the bounding-box diagonal before anything
-        else (:func:`descriptors.weld.weld_vertices`); ``None``: no welding.
+        else (:func:`descriptors.mesh.weld.weld_vertices`); ``None``: no welding.
     """
 
     descriptor: str = "trivial"
@@ -149,7 +150,7 @@ class IndexParams:
     def __post_init__(self):
         self._check_types()
         if self.weld is not None:
-            from descriptors.weld import weld_tolerance
+            from descriptors.mesh.weld import weld_tolerance
 
             weld_tolerance(self.weld)  # a negative or non-finite value is a ValueError
         if self.descriptor not in DESCRIPTORS:
@@ -164,8 +165,8 @@ class IndexParams:
             raise ValueError(f"max_beta must be >= 0, got {self.max_beta}")
         if self.lowest < 0:
             raise ValueError(f"lowest must be >= 0, got {self.lowest}")
-        from descriptors.shape_dna import NORMALIZATIONS
-        from descriptors.topology import GENERATOR_METHODS
+        from descriptors.signatures.shape_dna import NORMALIZATIONS
+        from descriptors.topology.generators import GENERATOR_METHODS
 
         if self.normalization not in NORMALIZATIONS:
             raise ValueError(

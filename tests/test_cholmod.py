@@ -7,9 +7,9 @@ import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from descriptors import cholmod, eigen
-from descriptors.spectra import default_shift, prepare, solve_bundles
-from experiments.shapes import torus_of_revolution
+from descriptors.bundles.solve import default_shift, prepare, solve_bundles
+from descriptors.linalg import cholmod, eigen
+from descriptors.surfaces.shapes import torus_of_revolution
 
 
 @pytest.fixture(scope="module")
@@ -19,7 +19,7 @@ def problem():
 
 
 def shifted(problem, chi="00"):
-    from descriptors.topology import transition_set
+    from descriptors.topology.generators import transition_set
 
     A, B = problem.discretization.matrices(transition_set(problem.generators, chi))
     return (A - default_shift(problem) * B).tocsc()
@@ -122,7 +122,7 @@ _BLAS_CHECK = """
 import sys
 import numpy as np, scipy.sparse as sp
 {first}
-from descriptors import cholmod
+from descriptors.linalg import cholmod
 n = 3000  # a 2-D grid Laplacian: supernodes large enough for CHOLMOD to call the BLAS
 T = sp.diags([-1.0, 2.01, -1.0], [-1, 0, 1], shape=(60, 60))
 C = (sp.kron(sp.eye(50), T) + sp.kron(sp.diags([-1.0, 2.0, -1.0], [-1, 0, 1], shape=(50, 50)),

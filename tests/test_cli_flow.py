@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from bundledna.cli import main
-from experiments.shapes import flat_klein_bottle, torus_of_revolution
+from descriptors.surfaces.shapes import flat_klein_bottle, torus_of_revolution
 
 
 @pytest.fixture

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from bundledna.cli import main
-from experiments.shapes import torus_of_revolution
+from descriptors.surfaces.shapes import torus_of_revolution
 from tests.conftest import shared_mesh
 
 

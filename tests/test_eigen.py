@@ -7,11 +7,12 @@ import pytest
 import scipy.linalg as sla
 from scipy.sparse import diags as sp_diags
 
-from descriptors import eigen, lanczos
-from descriptors.eigen import EigenSolverError, eigensolve
-from descriptors.spectra import default_shift, prepare, solve_bundles
-from descriptors.topology import transition_set
-from experiments.shapes import flat_torus, torus_of_revolution
+from descriptors.bundles.solve import default_shift, prepare, solve_bundles
+from descriptors.linalg import eigen
+from descriptors.linalg import krylov as lanczos
+from descriptors.linalg.eigen import EigenSolverError, eigensolve
+from descriptors.surfaces.shapes import flat_torus, torus_of_revolution
+from descriptors.topology.generators import transition_set
 
 K = 20
 
@@ -237,7 +238,7 @@ def assert_same_solution(results, best, arpack, B):
 
 @pytest.fixture(scope="module")
 def hermitian(torus):
-    from descriptors.holonomy import hermitian_matrices, problem_structure
+    from descriptors.bundles.holonomy import hermitian_matrices, problem_structure
 
     p, _ = torus
     A, B = hermitian_matrices(problem_structure(p), p.discretization, np.array([0.3, 0.15]))

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import pytest
 
-from descriptors.spectra import read_problem, solve_bundles
-from descriptors.topology import all_chis
+from descriptors.bundles.solve import read_problem, solve_bundles
+from descriptors.topology.generators import all_chis
 from tests.conftest import shared_mesh
 from tests.test_eigen import rel
 

@@ -9,9 +9,9 @@ import pandas as pd
 import pytest
 
 from bundledna.cli import main as cli_main
-from descriptors.spectra import prepare, solve_bundles
+from descriptors.bundles.solve import prepare, solve_bundles
+from descriptors.surfaces.shapes import genus_surface, torus_loops, torus_of_revolution
 from experiments import deformation as D
-from experiments.shapes import genus_surface, torus_loops, torus_of_revolution
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +44,7 @@ def test_reference_loops_are_nontrivial_and_independent(genus1_case):
 
 def test_transfer_loop_keeps_the_homology_class():
     V, F = torus_of_revolution(1.0, 0.4, 30, 12)
-    from experiments.shapes import remesh
+    from descriptors.surfaces.shapes import remesh
 
     V2, F2 = remesh(V, F, seed=3)
     par, mer = torus_loops(30, 12)
@@ -218,7 +218,7 @@ def test_figures_quick(tmp_path):
 
 
 def test_view3d_of_a_torus_shows_the_sign_flip_across_the_transition_set():
-    from experiments.shapes import torus_of_revolution
+    from descriptors.surfaces.shapes import torus_of_revolution
     from experiments.view3d import bundle_view
 
     V, F = torus_of_revolution(1.0, 0.4, 32, 12)

@@ -1,4 +1,4 @@
-"""Local matrices and signed assembly (descriptors.fem)."""
+"""Local matrices and signed assembly (descriptors.discretization.assembly)."""
 
 from __future__ import annotations
 
@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from descriptors.bundle import vertex_signs
-from descriptors.fem import discretize, local_matrices
-from descriptors.mesh import edge_lengths, validate_mesh
-from descriptors.mesh_io import read_mesh
-from descriptors.topology import edge_topology, transition_set, tree_cotree
-from experiments.shapes import sphere, torus_of_revolution
+from descriptors.discretization.assembly import discretize, local_matrices
+from descriptors.discretization.gauge import vertex_signs
+from descriptors.mesh.readers import read_mesh
+from descriptors.mesh.validate import edge_lengths, validate_mesh
+from descriptors.surfaces.shapes import sphere, torus_of_revolution
+from descriptors.topology.generators import edge_topology, transition_set, tree_cotree
 from tests.conftest import shared_mesh
 
 

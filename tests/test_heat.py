@@ -1,12 +1,13 @@
-"""Heat kernel signatures on line bundles (descriptors.heat)."""
+"""Heat kernel signatures on line bundles (descriptors.signatures.heat)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from descriptors.eigen import eigensolve
-from descriptors.heat import (
+from descriptors.bundles.solve import default_shift, load_mesh, prepare, solve_bundles
+from descriptors.linalg.eigen import eigensolve
+from descriptors.signatures.heat import (
     SOG,
     auto_times,
     heat_kernel_signature,
@@ -15,9 +16,8 @@ from descriptors.heat import (
     scale_invariant_hks,
     spectra_hks,
 )
-from descriptors.spectra import default_shift, load_mesh, prepare, solve_bundles
-from descriptors.topology import transition_set
-from experiments.shapes import add_noise, flat_torus, torus_of_revolution
+from descriptors.surfaces.shapes import add_noise, flat_torus, torus_of_revolution
+from descriptors.topology.generators import transition_set
 from tests.conftest import shared_mesh
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from descriptors.holonomy import (
+from descriptors.bundles.holonomy import (
     HolonomyError,
     hermitian_matrices,
     holonomy_spectrum,
@@ -20,9 +20,8 @@ from descriptors.holonomy import (
     real_chi,
     vertex_defects,
 )
-from descriptors.spectra import prepare, solve_bundle
-from descriptors.sturm_liouville import torus_of_revolution_u1_eigenvalues
-from experiments.shapes import (
+from descriptors.bundles.solve import prepare, solve_bundle
+from descriptors.surfaces.shapes import (
     flat_cylinder,
     flat_klein_bottle,
     flat_torus,
@@ -30,6 +29,7 @@ from experiments.shapes import (
     torus_loops,
     torus_of_revolution,
 )
+from descriptors.surfaces.sturm_liouville import torus_of_revolution_u1_eigenvalues
 
 A_T, B_T = 1.0, 1.3
 PHASES = np.array([0.2, 0.35])

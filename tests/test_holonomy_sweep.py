@@ -9,13 +9,13 @@ import pandas as pd
 import pytest
 
 from bundledna.cli import main as cli_main
-from descriptors.holonomy import holonomy_spectrum
-from descriptors.spectra import prepare, solve_bundle
+from descriptors.bundles.holonomy import holonomy_spectrum
+from descriptors.bundles.solve import prepare, solve_bundle
+from descriptors.surfaces.shapes import remesh
 from experiments import deformation as D
 from experiments import figures_sweep as FS
 from experiments import holonomy_phases as P
 from experiments import holonomy_sweep as H
-from experiments.shapes import remesh
 
 
 def rel_err(a, b):

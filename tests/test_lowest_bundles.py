@@ -5,16 +5,22 @@ from itertools import combinations
 import numpy as np
 import pytest
 
-from descriptors.lowest_bundles import (
+from descriptors.bundles.solve import (
+    generator_signs,
+    prepare,
+    read_problem,
+    solve_bundle,
+    solve_bundles,
+)
+from descriptors.signatures.lowest_bundles import (
     evaluation_bound,
     lowest_bundles,
     lowest_descriptor,
     search_lowest,
 )
-from descriptors.shape_dna import shape_dna
-from descriptors.spectra import generator_signs, prepare, read_problem, solve_bundle, solve_bundles
-from descriptors.topology import all_chis
-from experiments.shapes import genus_surface
+from descriptors.signatures.shape_dna import shape_dna
+from descriptors.surfaces.shapes import genus_surface
+from descriptors.topology.generators import all_chis
 from tests.conftest import shared_mesh
 
 

@@ -1,13 +1,13 @@
-"""Mesh validation and invariants (descriptors.mesh)."""
+"""Mesh validation and invariants (descriptors.mesh.validate)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from descriptors.mesh import MeshError, edge_lengths, mesh_info, validate_mesh
-from descriptors.mesh_io import read_mesh
-from experiments.shapes import (
+from descriptors.mesh.readers import read_mesh
+from descriptors.mesh.validate import MeshError, edge_lengths, mesh_info, validate_mesh
+from descriptors.surfaces.shapes import (
     flat_cylinder,
     flat_klein_bottle,
     flat_moebius_strip,
@@ -132,8 +132,8 @@ def _glue(F, a, b):
 
 
 def test_fan_shortcut_agrees_with_fan_components():
-    from descriptors.mesh import _one_fan_each, nonmanifold_vertices
-    from descriptors.topology import edge_topology
+    from descriptors.mesh.validate import _one_fan_each, nonmanifold_vertices
+    from descriptors.topology.generators import edge_topology
 
     _, Fs = sphere(2)
     _, Fc, _ = flat_cylinder(1.0, 1.0, 6, 4)

@@ -1,4 +1,4 @@
-"""The block readers of descriptors.mesh_io agree with its line-by-line readers.
+"""The block readers of descriptors.mesh.readers agree with its line-by-line readers.
 
 Each fast path may only decline a file (the line-by-line reader then reads it); whenever it
 answers, the arrays must be those of the line-by-line reader, and every file must be refused
@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from descriptors import mesh_io
-from descriptors.mesh import MeshError
-from descriptors.mesh_io import read_mesh
+from descriptors.mesh import readers as mesh_io
+from descriptors.mesh.readers import read_mesh
+from descriptors.mesh.validate import MeshError
 from experiments.fuzz_reader import mutate, seed_files
 
 SEEDS = [p for p in seed_files() if p.parent.name == "seeds"]

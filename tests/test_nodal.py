@@ -13,17 +13,17 @@ import numpy as np
 import pytest
 from conftest import shared_mesh
 
-from descriptors.bundle import holonomy
-from descriptors.nodal import (
+from descriptors.bundles.solve import load_mesh, prepare, solve_bundles
+from descriptors.discretization.gauge import holonomy
+from descriptors.signatures.zero_sets import (
     bundle_zero_set,
     geometry_aware_generators,
     independent_subset,
     nontrivial_chis,
     zero_set,
 )
-from descriptors.spectra import load_mesh, prepare, solve_bundles
-from descriptors.topology import format_chi
-from experiments.shapes import torus_loops, torus_of_revolution
+from descriptors.surfaces.shapes import torus_loops, torus_of_revolution
+from descriptors.topology.generators import format_chi
 
 R, r, NU, NV = 1.0, 0.4, 60, 24
 

@@ -1,4 +1,4 @@
-"""Workspace arrays mapped up front (descriptors.pages)."""
+"""Workspace arrays mapped up front (descriptors.linalg.pages)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from descriptors import pages
+from descriptors.linalg import pages
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -27,11 +27,11 @@ def test_mapped_empty_is_an_empty_array(order):
 
 
 # In a fresh process: in this one a test may have set glibc to serve large arrays from memory
-# it already holds (descriptors.workers.retain_freed_memory), where nothing faults.
+# it already holds (descriptors.bundles.workers.retain_freed_memory), where nothing faults.
 _FAULTS = """
 import json, resource
 import numpy as np
-from descriptors import pages
+from descriptors.linalg import pages
 switch = getattr((getattr(np, "_core", None) or np.core).multiarray, "_set_madvise_hugepage", None)
 if switch is not None:
     switch(False)  # numpy's huge-page advice off, as the command line has it

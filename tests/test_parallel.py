@@ -10,11 +10,11 @@ import igl
 import numpy as np
 import pytest
 
-import descriptors.spectra as spectra_mod
+import descriptors.bundles.solve as spectra_mod
 from bundledna.cli import main
-from descriptors.spectra import prepare, solve_bundles
-from descriptors.workers import BundleWorkerError, check_workers
-from experiments.shapes import genus_surface
+from descriptors.bundles.solve import prepare, solve_bundles
+from descriptors.bundles.workers import BundleWorkerError, check_workers
+from descriptors.surfaces.shapes import genus_surface
 from tests.conftest import default_sigint
 
 K = 6
@@ -157,7 +157,7 @@ def test_ctrl_c_while_the_pool_starts_leaves_no_worker(genus2, monkeypatch, sigi
 
 def test_no_fork_falls_back_to_serial(genus2, serial, monkeypatch, caplog):
     monkeypatch.setattr(spectra_mod, "_fork_context", lambda: (None, "no fork here"))
-    with caplog.at_level("WARNING", logger="descriptors.spectra"):
+    with caplog.at_level("WARNING", logger="descriptors.bundles.solve"):
         s = solve_bundles(genus2, K, ["0000", "1000"], workers=2)
     assert "serially: no fork here" in caplog.text
     assert np.array_equal(s.bundles[1].eigenvalues, serial.bundle("1000").eigenvalues)
@@ -179,7 +179,7 @@ def test_solve_bundles_rejects_bad_workers(genus2):
 
 @pytest.fixture(scope="module")
 def torus_file(tmp_path_factory):
-    from experiments.shapes import torus_of_revolution
+    from descriptors.surfaces.shapes import torus_of_revolution
 
     V, F = torus_of_revolution(1.0, 0.4, 16, 8)
     path = tmp_path_factory.mktemp("mesh") / "torus.off"
@@ -251,8 +251,8 @@ def test_workers_die_with_a_parent_killed_outright(tmp_path):
     pids = tmp_path / "pids"
     script = f"""
 import threading, time, multiprocessing as mp
-from descriptors.spectra import prepare, solve_bundles
-from experiments.shapes import genus_surface
+from descriptors.bundles.solve import prepare, solve_bundles
+from descriptors.surfaces.shapes import genus_surface
 p = prepare(*genus_surface(2, 14, seed=0))
 def report():
     time.sleep(1.5)
@@ -293,7 +293,7 @@ def test_freed_memory_is_retained_for_reuse():
     script = """
 import os, sys
 import numpy as np
-from descriptors.workers import retain_freed_memory
+from descriptors.bundles.workers import retain_freed_memory
 if sys.argv[1] == "retain":
     assert retain_freed_memory()
 def rss():
@@ -317,7 +317,7 @@ def test_hugepage_advice_is_switched_off_in_a_fresh_process():
 
     script = """
 import numpy as np
-from descriptors.workers import skip_hugepage_advice
+from descriptors.bundles.workers import skip_hugepage_advice
 mod = getattr(np, "_core", None) or np.core
 get = mod.multiarray._get_madvise_hugepage
 assert skip_hugepage_advice()

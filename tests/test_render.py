@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
+from descriptors.surfaces.shapes import torus_of_revolution
 from experiments.render import (
     level_set_segments,
     render_panels,
@@ -15,7 +16,6 @@ from experiments.render import (
     visible_pieces,
     zbuffer,
 )
-from experiments.shapes import torus_of_revolution
 
 
 @pytest.fixture(scope="module")

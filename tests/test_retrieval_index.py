@@ -13,8 +13,8 @@ import pyarrow.parquet as pq
 import pytest
 
 from bundledna.cli import main
-from descriptors.spectra import prepare, solve_bundles
-from experiments.shapes import genus_surface, sphere, torus_of_revolution
+from descriptors.bundles.solve import prepare, solve_bundles
+from descriptors.surfaces.shapes import genus_surface, sphere, torus_of_revolution
 from retrieval.dataset import DatasetError, load_dataset
 from retrieval.indexing import build_index
 from retrieval.search import load_index

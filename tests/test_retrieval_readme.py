@@ -7,7 +7,7 @@ from pathlib import Path
 
 import igl
 
-from experiments.shapes import rigid_motion, sphere, torus_of_revolution
+from descriptors.surfaces.shapes import rigid_motion, sphere, torus_of_revolution
 from retrieval.indexing import build_index
 from retrieval.store import IndexParams
 

@@ -1,19 +1,19 @@
-"""Multi-bundle Shape-DNA (descriptors.shape_dna)."""
+"""Multi-bundle Shape-DNA (descriptors.signatures.shape_dna)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from descriptors.shape_dna import (
+from descriptors.bundles.solve import prepare, solve_bundles
+from descriptors.signatures.shape_dna import (
     DescriptorMismatch,
     check_compatible,
     distance,
     required_k,
     shape_dna,
 )
-from descriptors.spectra import prepare, solve_bundles
-from experiments.shapes import genus_surface, rigid_motion, scale, sphere
+from descriptors.surfaces.shapes import genus_surface, rigid_motion, scale, sphere
 
 K = 20
 INVARIANT = ("trivial", "pooled", "ranked")

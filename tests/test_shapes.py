@@ -1,4 +1,5 @@
-"""Tests of experiments.shapes: topology of every generator, intrinsic lengths, determinism,
+"""Tests of descriptors.surfaces.shapes: topology of every generator, intrinsic lengths,
+determinism,
 and the analytic bundle spectra checked against a small self-contained P1 FEM."""
 
 from __future__ import annotations
@@ -10,8 +11,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components
 
-from descriptors.sturm_liouville import torus_of_revolution_eigenvalues
-from experiments import shapes
+from descriptors.surfaces import shapes
+from descriptors.surfaces.sturm_liouville import torus_of_revolution_eigenvalues
 
 # ------------------------------------------------------------------------------------------
 # Test-only P1 bundle FEM on an abstract mesh given by faces and edge lengths.

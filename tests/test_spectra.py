@@ -9,12 +9,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from descriptors.bundle import holonomy, vertex_signs
-from descriptors.eigen import eigensolve
-from descriptors.spectra import bundle_spectra, load_mesh, prepare, solve_bundles
-from descriptors.sturm_liouville import torus_of_revolution_eigenvalues
-from descriptors.topology import format_chi, homology_class, transition_set
-from experiments.shapes import (
+from descriptors.bundles.solve import bundle_spectra, load_mesh, prepare, solve_bundles
+from descriptors.discretization.gauge import holonomy, vertex_signs
+from descriptors.linalg.eigen import eigensolve
+from descriptors.surfaces.shapes import (
     flat_cylinder,
     flat_cylinder_eigenvalues,
     flat_klein_bottle,
@@ -28,6 +26,8 @@ from experiments.shapes import (
     torus_loops,
     torus_of_revolution,
 )
+from descriptors.surfaces.sturm_liouville import torus_of_revolution_eigenvalues
+from descriptors.topology.generators import format_chi, homology_class, transition_set
 from tests.conftest import shared_mesh
 
 
@@ -207,9 +207,9 @@ def test_real_meshes_all_bundles_small_residuals(name, beta):
 
 @pytest.mark.parametrize("order", [1, 2, 3])
 def test_gauge_of_a_bundle_is_the_product_of_the_generators_gauges(order):
-    from descriptors.spectra import _bundle_signs, generator_signs
-    from descriptors.topology import all_chis
-    from experiments.shapes import genus_surface
+    from descriptors.bundles.solve import _bundle_signs, generator_signs
+    from descriptors.surfaces.shapes import genus_surface
+    from descriptors.topology.generators import all_chis
 
     V, F = genus_surface(2, 6, seed=0)
     p = prepare(V, F, order)

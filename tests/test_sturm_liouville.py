@@ -1,11 +1,12 @@
-"""Tests of descriptors.sturm_liouville against analytic flat-torus spectra and by refinement."""
+"""Tests of descriptors.surfaces.sturm_liouville against analytic flat-torus spectra and by
+refinement."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from descriptors.sturm_liouville import (
+from descriptors.surfaces.sturm_liouville import (
     sturm_liouville_eigenvalues,
     sturm_liouville_matrices,
     surface_of_revolution_eigenvalues,

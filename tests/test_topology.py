@@ -1,12 +1,19 @@
-"""Edges, orientation and tree–cotree generators (descriptors.topology)."""
+"""Edges, orientation and tree–cotree generators (descriptors.topology.generators)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from descriptors.mesh import edge_lengths
-from descriptors.topology import (
+from descriptors.mesh.validate import edge_lengths
+from descriptors.surfaces.shapes import (
+    flat_cylinder,
+    flat_klein_bottle,
+    flat_moebius_strip,
+    flat_torus,
+    torus_of_revolution,
+)
+from descriptors.topology.generators import (
     all_chis,
     edge_topology,
     homology_class,
@@ -14,13 +21,6 @@ from descriptors.topology import (
     parse_chi,
     transition_set,
     tree_cotree,
-)
-from experiments.shapes import (
-    flat_cylinder,
-    flat_klein_bottle,
-    flat_moebius_strip,
-    flat_torus,
-    torus_of_revolution,
 )
 
 
@@ -110,9 +110,9 @@ def test_large_mesh_index_keys_do_not_overflow(method):
 
 
 def test_known_zero_beta_skips_the_trees_and_gives_the_empty_basis():
-    from descriptors.mesh import validate_mesh
-    from descriptors.spectra import prepare
-    from experiments.shapes import sphere
+    from descriptors.bundles.solve import prepare
+    from descriptors.mesh.validate import validate_mesh
+    from descriptors.surfaces.shapes import sphere
 
     V, F = sphere(3)
     keep = V[F].mean(axis=1)[:, 2] > 0.1

@@ -8,11 +8,11 @@ import igl
 import numpy as np
 import pytest
 
-from descriptors.mesh_io import read_mesh
-from descriptors.spectra import prepare, solve_bundles
+from descriptors.bundles.solve import prepare, solve_bundles
+from descriptors.mesh.readers import read_mesh
+from descriptors.surfaces.shapes import sphere, torus_of_revolution
 from experiments import surgery
 from experiments import transforms as T
-from experiments.shapes import sphere, torus_of_revolution
 from tests.conftest import shared_mesh
 
 
@@ -33,7 +33,7 @@ def eight_hole():
 
 
 def info(V, F):
-    logging.getLogger("descriptors.mesh").setLevel(logging.ERROR)
+    logging.getLogger("descriptors.mesh.validate").setLevel(logging.ERROR)
     return prepare(V, F).info
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from descriptors.weld import DEFAULT_WELD_TOLERANCE, weld_tolerance
+from descriptors.mesh.weld import DEFAULT_WELD_TOLERANCE, weld_tolerance
 
 
 def _tolerance(text: str) -> float:
@@ -105,7 +105,7 @@ def add_jobs_option(p) -> None:
 
 def read_problem_from_args(args, bc: bool = True):
     """The prepared mesh of a command: its MESH argument and the shared mesh options."""
-    from descriptors.spectra import read_problem
+    from descriptors.bundles.solve import read_problem
 
     return read_problem(
         args.mesh,

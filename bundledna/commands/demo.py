@@ -58,7 +58,7 @@ def run(args) -> int:
     if not args.verbose:
         # generated remeshings carry a few thin triangles on purpose; one warning per mesh
         # would bury the demo's own progress lines
-        logging.getLogger("descriptors.mesh").setLevel(logging.ERROR)
+        logging.getLogger("descriptors.mesh.validate").setLevel(logging.ERROR)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()

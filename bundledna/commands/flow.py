@@ -104,9 +104,9 @@ def plot_flow(
 
 
 def run(args) -> int:
-    from descriptors.cholmod import Analyses
-    from descriptors.holonomy import check_phases, holonomy_spectrum, real_chi
-    from descriptors.mesh_io import display_path
+    from descriptors.bundles.holonomy import check_phases, holonomy_spectrum, real_chi
+    from descriptors.linalg.cholmod import Analyses
+    from descriptors.mesh.readers import display_path
 
     if args.k < 1:
         raise ValueError(f"--k must be positive, got {args.k}")

@@ -115,7 +115,7 @@ def _check_args(args) -> str:
 
 def common_auto_times(spectra, n: int) -> np.ndarray:
     """``n`` log-spaced times over the union of the bundles' automatic ranges."""
-    from descriptors.heat import auto_times
+    from descriptors.signatures.heat import auto_times
 
     ends = np.array([auto_times(b.eigenvalues, 2) for b in spectra.bundles])
     lo, hi = ends[:, 0].min(), ends[:, 1].max()
@@ -199,8 +199,8 @@ def write_ply(
 
 
 def run(args) -> int:
-    from descriptors.heat import heat_kernel_signature
-    from descriptors.spectra import MAX_ALL_BETA, select_bundles, solve_bundles
+    from descriptors.bundles.solve import MAX_ALL_BETA, select_bundles, solve_bundles
+    from descriptors.signatures.heat import heat_kernel_signature
 
     ext = _check_args(args)
     times = _parse_times(args.times) if args.times is not None else None
@@ -290,7 +290,7 @@ def _holonomy_spectra(args, problem):
     """
     from types import SimpleNamespace
 
-    from descriptors.holonomy import check_phases, holonomy_spectrum
+    from descriptors.bundles.holonomy import check_phases, holonomy_spectrum
 
     phases = check_phases(problem, args.holonomy)
     s = holonomy_spectrum(problem, phases, args.k)

@@ -55,8 +55,8 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from descriptors.mesh_io import display_path
-    from descriptors.spectra import MAX_ALL_BETA, select_bundles, solve_bundles
+    from descriptors.bundles.solve import MAX_ALL_BETA, select_bundles, solve_bundles
+    from descriptors.mesh.readers import display_path
 
     if args.k < 1:
         raise ValueError(f"--k must be positive, got {args.k}")
@@ -104,8 +104,8 @@ def run(args) -> int:
 
 def _run_holonomy(args, problem, t0: float) -> int:
     """``--holonomy``: the spectrum of one flat U(1) bundle, in the ``spectrum`` schema."""
-    from descriptors.holonomy import check_phases, holonomy_spectrum
-    from descriptors.mesh_io import display_path
+    from descriptors.bundles.holonomy import check_phases, holonomy_spectrum
+    from descriptors.mesh.readers import display_path
 
     info = problem.info
     phases = check_phases(problem, args.holonomy)

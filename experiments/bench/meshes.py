@@ -12,14 +12,14 @@ from pathlib import Path
 import numpy as np
 import scipy.spatial
 
-from descriptors.mesh import (
+from descriptors.mesh.readers import read_mesh
+from descriptors.mesh.validate import (
     DEGENERATE_AREA,
     MeshError,
     edge_lengths,
     face_areas_from_lengths,
     validate_mesh,
 )
-from descriptors.mesh_io import read_mesh
 
 log = logging.getLogger(__name__)
 
@@ -29,7 +29,7 @@ SYNTHETIC = ("sphere", "torus", "genus2")
 def fibonacci_sphere(n: int) -> tuple[np.ndarray, np.ndarray]:
     """Unit sphere through ``n`` Fibonacci-lattice points (convex hull), any vertex count.
 
-    The icosphere of experiments.shapes only has ``10·4^j + 2`` vertices (40962, 163842),
+    The icosphere of descriptors.surfaces.shapes only has ``10·4^j + 2`` vertices (40962, 163842),
     which does not hit 100k or 200k.
     """
     i = np.arange(n) + 0.5
@@ -45,7 +45,7 @@ def fibonacci_sphere(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _torus(n: int) -> tuple[np.ndarray, np.ndarray]:
-    from experiments.shapes import torus_of_revolution
+    from descriptors.surfaces.shapes import torus_of_revolution
 
     # R/r = 2.5: aspect nu/nv = 2.5 gives near-equilateral-ish quads.
     nv = max(3, int(round(np.sqrt(n / 2.5))))
@@ -68,7 +68,7 @@ def _unstick(V: np.ndarray, F: np.ndarray) -> np.ndarray:
 
 
 def _genus2(n: int) -> tuple[np.ndarray, np.ndarray]:
-    from experiments.shapes import genus_surface
+    from descriptors.surfaces.shapes import genus_surface
 
     # measured: ~4.3·2·res² vertices for genus 2
     res = int(round(np.sqrt(n / (2 * 4.35))))
@@ -102,7 +102,7 @@ def cache_mesh(folder: Path, name: str, V: np.ndarray, F: np.ndarray) -> Path:
 
 
 def load_cached(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
-    """V, F from a cached .npz, or any mesh file read by descriptors.mesh_io.read_mesh."""
+    """V, F from a cached .npz, or any mesh file read by descriptors.mesh.readers.read_mesh."""
     path = Path(path)
     if path.suffix == ".npz":
         with np.load(path, allow_pickle=False) as z:

@@ -1,4 +1,4 @@
-"""Reading and :func:`descriptors.spectra.prepare`, phase by phase, next to LaPy's OFF reader.
+"""Reading and :func:`descriptors.bundles.solve.prepare`, phase by phase, next to LaPy's OFF reader.
 
 Run ``python -m experiments.bench.phases [--reps 3] [--out DIR] [--json PATH]``. The meshes are
 the 100k-vertex Fibonacci sphere and the 89k-vertex genus-2 surface (``eight.off`` from the
@@ -80,8 +80,8 @@ def read_phases(paths: dict[str, Path], reps: int) -> dict[str, float]:
     ``TriaMesh.read_off`` on the same OFF."""
     from lapy import TriaMesh
 
-    from descriptors.mesh_io import read_mesh
-    from descriptors.spectra import load_mesh
+    from descriptors.bundles.solve import load_mesh
+    from descriptors.mesh.readers import read_mesh
 
     out = {}
     out["read_off"], _ = _median_time(lambda: read_mesh(paths["off"]), reps, "read_off")
@@ -94,12 +94,13 @@ def read_phases(paths: dict[str, Path], reps: int) -> dict[str, float]:
 
 
 def prepare_phases(V: np.ndarray, F: np.ndarray, reps: int, order: int = 1) -> dict[str, float]:
-    """Seconds of each step of :func:`descriptors.spectra.prepare`, in its order and with what it
+    """Seconds of each step of :func:`descriptors.bundles.solve.prepare`, in its order and with
+    what it
     passes on, and in total."""
-    from descriptors.fem import discretize
-    from descriptors.mesh import mesh_info, validate_and_measure
-    from descriptors.spectra import prepare
-    from descriptors.topology import tree_cotree
+    from descriptors.bundles.solve import prepare
+    from descriptors.discretization.assembly import discretize
+    from descriptors.mesh.validate import mesh_info, validate_and_measure
+    from descriptors.topology.generators import tree_cotree
 
     out = {}
     out["validate_mesh"], (V, F, L, topo, area) = _median_time(
@@ -125,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.ERROR)
     folder = args.out or Path(tempfile.gettempdir()) / "bundledna-phases"
 
-    from descriptors.mesh_io import read_mesh
+    from descriptors.mesh.readers import read_mesh
 
     results = {}
     for name, paths in write_meshes(folder).items():

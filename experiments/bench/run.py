@@ -139,7 +139,7 @@ def real_meshes(limit_vertices: int | None) -> list[dict]:
     if not MESHES.exists():
         log.info("no real meshes at %s; skipping them", MESHES)
         return []
-    from descriptors.mesh_io import read_mesh
+    from descriptors.mesh.readers import read_mesh
 
     out = []
     for p in sorted(MESHES.iterdir()):
@@ -254,7 +254,7 @@ def variants(mesh: dict, reps: int) -> list[dict]:
 
 def flat_torus_study(out: Path, quick: bool) -> list[dict]:
     """Error of the first 20 trivial eigenvalues vs analytic, against whole-process time."""
-    from experiments.shapes import flat_torus, flat_torus_eigenvalues
+    from descriptors.surfaces.shapes import flat_torus, flat_torus_eigenvalues
 
     a, b = 1.0, 0.8
     exact = flat_torus_eigenvalues(a, b, (0, 0), 20)

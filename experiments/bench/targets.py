@@ -56,7 +56,7 @@ def target_meshes(out: Path) -> dict:
     """The 100k sphere, the 89k genus-2 mesh and a 10k genus-2 mesh, as OFF files."""
     import igl
 
-    from descriptors.mesh_io import read_mesh
+    from descriptors.mesh.readers import read_mesh
     from experiments.bench.meshes import fibonacci_sphere
     from experiments.data import MESHES
 
@@ -69,7 +69,7 @@ def target_meshes(out: Path) -> dict:
     V1, F1 = igl.upsample(V, F, 1)
     meshes["genus2 22k"] = _write_off(out / "eight_x1.off", V1, F1)
     meshes["genus2 6k"] = _write_off(out / "eight.off", V, F)
-    from experiments.shapes import torus_of_revolution
+    from descriptors.surfaces.shapes import torus_of_revolution
 
     meshes["torus 20k"] = _write_off(out / "torus_20k.off", *torus_of_revolution(1.0, 0.4, 224, 90))
     return {k: str(v) for k, v in meshes.items()}

@@ -37,7 +37,7 @@ def run_lapy(task) -> dict:
     else:
         V, F, _ = _mesh(task)
         if task.get("validate", True):
-            from descriptors.mesh import validate_mesh
+            from descriptors.mesh.validate import validate_mesh
 
             V, F, _ = validate_mesh(V, F)  # same cleaned mesh as bundledna sees
     t0 = time.perf_counter()
@@ -56,16 +56,16 @@ def run_lapy(task) -> dict:
 
 
 def run_bundledna(task) -> dict:
-    from descriptors.spectra import prepare, solve_bundles
-    from descriptors.topology import TopologyError
-    from descriptors.workers import retain_freed_memory, skip_hugepage_advice
+    from descriptors.bundles.solve import prepare, solve_bundles
+    from descriptors.bundles.workers import retain_freed_memory, skip_hugepage_advice
+    from descriptors.topology.generators import TopologyError
 
     retain_freed_memory()  # as the command line does
     skip_hugepage_advice()
 
     t_read = None
     if task.get("read"):
-        from descriptors.mesh_io import read_mesh
+        from descriptors.mesh.readers import read_mesh
 
         t = time.perf_counter()
         V, F = read_mesh(task["mesh"])
@@ -83,7 +83,7 @@ def run_bundledna(task) -> dict:
         gen = "bfs"
         problem = prepare(V, F, task.get("order", 1), lengths=L, generators=gen)
     if task.get("holonomy") is not None:
-        from descriptors.holonomy import problem_structure
+        from descriptors.bundles.holonomy import problem_structure
 
         # the oriented crossings of the generators, shared by every phase of the mesh as the
         # real bundles' transition sets are: per mesh, with the rest of the preparation
@@ -98,7 +98,7 @@ def run_bundledna(task) -> dict:
     opts.setdefault("workers", 1)
     peaks = _ChildPeaks() if opts["workers"] != 1 else None
     if task.get("holonomy") is not None:
-        from descriptors.holonomy import holonomy_spectrum
+        from descriptors.bundles.holonomy import holonomy_spectrum
 
         opts.pop("workers")
         opts.pop("keep_eigenvectors", None)
@@ -133,7 +133,7 @@ def run_bundledna(task) -> dict:
         out["worker_hwm_mib"], out["worker_cpu_s"] = worker_hwm, worker_cpu
     if task.get("warm"):
         # a deformation frame: bend slightly, same connectivity, generators and gauge
-        from experiments.shapes import bend
+        from descriptors.surfaces.shapes import bend
 
         V2 = bend(problem.V, 0.05)
         p2 = prepare(V2, problem.F, problem.order, generators=gen)
@@ -155,13 +155,13 @@ def run_bundledna(task) -> dict:
 
 
 def run_assembly(task) -> dict:
-    from descriptors.fem import discretize
-    from descriptors.mesh import validate_mesh
-    from descriptors.topology import edge_topology
+    from descriptors.discretization.assembly import discretize
+    from descriptors.mesh.validate import validate_mesh
+    from descriptors.topology.generators import edge_topology
 
     V, F, _ = _mesh(task)
     V, F, _ = validate_mesh(V, F)
-    from descriptors.mesh import edge_lengths
+    from descriptors.mesh.validate import edge_lengths
 
     L = edge_lengths(V, F)
     t0 = time.perf_counter()

@@ -20,7 +20,7 @@ import pandas as pd
 import pytest
 
 from bundledna.cli import main
-from experiments.shapes import genus_surface, sphere, torus_of_revolution
+from descriptors.surfaces.shapes import genus_surface, sphere, torus_of_revolution
 from retrieval.indexing import build_index, compute_shape
 from retrieval.search import ShapeIndex
 from retrieval.store import IndexLock, IndexParams, IndexStore

@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from descriptors.mesh import MeshError
-from descriptors.mesh_io import read_mesh
+from descriptors.mesh.readers import read_mesh
+from descriptors.mesh.validate import MeshError
 from tests.robustness.helpers import SEEDS, cli_error, cli_ok
 
 SPHERE_OFF = SEEDS / "sphere.off"
@@ -60,7 +60,7 @@ def test_truncated(tmp_path, seed, capsys):
     # a cut through the middle of a line can leave a shorter valid prefix for OBJ (which has
     # no counts): then the mesh is read but fails validation; either way a MeshError
     with pytest.raises(MeshError) as info:
-        from descriptors.mesh import validate_mesh
+        from descriptors.mesh.validate import validate_mesh
 
         validate_mesh(*read_mesh(p))
     assert "\n" not in str(info.value)
@@ -90,7 +90,7 @@ def test_wrong_extension_is_sniffed(tmp_path, caplog, capsys):
     V0, F0 = read_mesh(SPHERE_OFF)
     off_as_obj = tmp_path / "sphere.obj"
     off_as_obj.write_bytes(SPHERE_OFF.read_bytes())
-    with caplog.at_level(logging.WARNING, logger="descriptors.mesh_io"):
+    with caplog.at_level(logging.WARNING, logger="descriptors.mesh.readers"):
         V, F = read_mesh(off_as_obj)
     assert "content is OFF, not OBJ" in caplog.text
     assert np.array_equal(V, V0) and np.array_equal(F, F0)
@@ -133,8 +133,8 @@ def test_huge_count_in_header_does_not_allocate(tmp_path, name):
         import resource, sys
         resource.setrlimit(resource.RLIMIT_AS, (1 << 30, 1 << 30))
         from bundledna.cli import main
-        from descriptors.mesh import MeshError
-        from descriptors.mesh_io import read_mesh
+        from descriptors.mesh.validate import MeshError
+        from descriptors.mesh.readers import read_mesh
         try:
             read_mesh({str(p)!r})
         except MeshError as exc:

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from descriptors.mesh import MeshError, validate_mesh
-from descriptors.mesh_io import read_mesh
+from descriptors.mesh.readers import read_mesh
+from descriptors.mesh.validate import MeshError, validate_mesh
 from experiments.fuzz_reader import fuzz, mutate, replay, seed_files
 
 SEEDS = Path(__file__).resolve().parent / "seeds"

@@ -11,9 +11,7 @@ import types
 import numpy as np
 import pytest
 
-from descriptors.mesh import MeshError, validate_mesh
-from descriptors.mesh_io import read_mesh
-from descriptors.spectra import (
+from descriptors.bundles.solve import (
     MAX_ALL_BETA,
     BundleSelectionError,
     bundle_spectra,
@@ -21,7 +19,9 @@ from descriptors.spectra import (
     select_bundles,
     solve_bundles,
 )
-from experiments.shapes import sphere, torus_of_revolution
+from descriptors.mesh.readers import read_mesh
+from descriptors.mesh.validate import MeshError, validate_mesh
+from descriptors.surfaces.shapes import sphere, torus_of_revolution
 from tests.conftest import shared_mesh
 from tests.robustness.helpers import TET_F, TET_V, cli_error, cli_ok, grid, write_off
 
@@ -87,7 +87,7 @@ def test_sliver_faces_accepted_with_warning(tmp_path, capsys, caplog):
     c = 15 * 31 + 15  # interior vertex (15, 15)
     V = V.copy()
     V[c, 0] += (1 - 1e-4) * h  # almost onto the edge (16,15)-(16,16): two slivers of 0.0029 deg
-    with caplog.at_level(logging.WARNING, logger="descriptors.mesh"):
+    with caplog.at_level(logging.WARNING, logger="descriptors.mesh.validate"):
         s = bundle_spectra(V, F, k=8)
     assert "2 sliver faces with an angle below 1 degrees" in caplog.text
     assert "the smallest is 0.00286 degrees" in caplog.text
@@ -142,7 +142,7 @@ def test_several_components(tmp_path, capsys):
 
 def test_isolated_vertices_dropped(tmp_path, capsys, caplog):
     V = np.vstack([TET_V, [[5, 5, 5]], [[6, 6, 6]]])
-    with caplog.at_level(logging.INFO, logger="descriptors.mesh"):
+    with caplog.at_level(logging.INFO, logger="descriptors.mesh.validate"):
         V2, F2, _ = validate_mesh(V, TET_F)
     assert "dropping 2 unreferenced vertices" in caplog.text
     assert len(V2) == 4
@@ -158,7 +158,7 @@ def test_single_triangle(tmp_path, capsys):
     s = solve_bundles(p, k=2)
     assert s.bundles[0].solver.factorization == "dense"
     assert abs(s.bundles[0].eigenvalues[0]) < 1e-12 and s.bundles[0].eigenvalues[1] > 0
-    from descriptors.eigen import EigenSolverError
+    from descriptors.linalg.eigen import EigenSolverError
 
     with pytest.raises(
         EigenSolverError,

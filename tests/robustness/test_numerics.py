@@ -7,14 +7,14 @@ import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
 
-import descriptors.eigen as eigen
-import descriptors.resources as resources
-import descriptors.spectra as spectra
-from descriptors.eigen import EigenSolverError
-from descriptors.lanczos import KrylovError
-from descriptors.resources import ResourceError, check_memory, estimate_factor_memory
-from descriptors.spectra import prepare, solve_bundle
-from experiments.shapes import sphere
+import descriptors.bundles.memory as resources
+import descriptors.bundles.solve as spectra
+import descriptors.linalg.eigen as eigen
+from descriptors.bundles.memory import ResourceError, check_memory, estimate_factor_memory
+from descriptors.bundles.solve import prepare, solve_bundle
+from descriptors.linalg.eigen import EigenSolverError
+from descriptors.linalg.krylov import KrylovError
+from descriptors.surfaces.shapes import sphere
 from tests.robustness.helpers import cli_error, cli_ok, write_off
 
 REAL_EIGSH = spla.eigsh

@@ -21,7 +21,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from bundledna.cli import main
-from experiments.shapes import sphere, torus_of_revolution
+from descriptors.surfaces.shapes import sphere, torus_of_revolution
 from retrieval.search import ShapeIndex
 from retrieval.store import TABLES, IndexStore
 

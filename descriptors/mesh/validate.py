@@ -1,4 +1,4 @@
-"""Validating and measuring triangle meshes (files are read by :mod:`descriptors.mesh_io`).
+"""Validating and measuring triangle meshes (files are read by :mod:`descriptors.mesh.readers`).
 
 Everything downstream trusts the arrays :func:`validate_mesh` hands out: ``V`` is an ``(n, 3)``
 float64 array of finite coordinates, ``F`` an ``(m, 3)`` int64 array of distinct in-range vertex
@@ -15,7 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from .topology import (
+from descriptors.topology.generators import (
     EdgeTopology,
     boundary_loops,
     csr_from_sorted,
@@ -106,7 +106,7 @@ def validate_mesh(
         Cleaned arrays (``lengths`` stays ``None`` when not given).
     V, F, L, topo
         With ``return_topology``: ``L`` the edge lengths used, ``topo`` the
-        :class:`~descriptors.topology.EdgeTopology` of ``F``.
+        :class:`~descriptors.topology.generators.EdgeTopology` of ``F``.
 
     Raises
     ------
@@ -276,7 +276,7 @@ def validate_and_measure(
 
 def _weld_hint(V: np.ndarray, F: np.ndarray, lengths: np.ndarray | None) -> str:
     """The advice of the several-components error: weld when vertices coincide."""
-    from .weld import coincident_vertices
+    from descriptors.mesh.weld import coincident_vertices
 
     advice = "pass --largest-component (largest_component=True) to keep the largest one"
     # a soup or seam-split mesh falls apart only because its copies of a vertex are separate

@@ -13,7 +13,7 @@ Huge pages were measured too and are not asked for: populated with ``MADV_HUGEPA
 160 MB took 17–26 ms in a small test process, but in the whole run they cut the page faults
 from 115k to 83k while the kernel's time rose from 0.34 to 0.45 s; left to fault lazily they
 stalled on compaction (40–215 ms), which is why the command line turns numpy's own advice off
-(:func:`descriptors.workers.skip_hugepage_advice`). Elsewhere, or on older kernels, the
+(:func:`descriptors.bundles.workers.skip_hugepage_advice`). Elsewhere, or on older kernels, the
 arrays are plain ``numpy.empty`` arrays.
 """
 

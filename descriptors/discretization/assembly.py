@@ -21,9 +21,14 @@ from math import factorial
 import numpy as np
 import scipy.sparse as sp
 
-from .bundle import edge_signs, vertex_signs
-from .mesh import face_areas_from_lengths
-from .topology import EdgeTopology, boundary_loops, edge_topology, stable_order
+from descriptors.discretization.gauge import edge_signs, vertex_signs
+from descriptors.mesh.validate import face_areas_from_lengths
+from descriptors.topology.generators import (
+    EdgeTopology,
+    boundary_loops,
+    edge_topology,
+    stable_order,
+)
 
 ORDERS = (1, 2, 3)
 
@@ -135,7 +140,7 @@ def local_matrices(
     order : {1, 2, 3}
     area : (m,) array, optional
         Face areas, when already computed from ``L`` by
-        :func:`~descriptors.mesh.face_areas_from_lengths`.
+        :func:`~descriptors.mesh.validate.face_areas_from_lengths`.
 
     Returns
     -------
@@ -241,7 +246,7 @@ class Discretization:
         """Stiffness A and mass B of the bundle with transition set ``S``.
 
         ``signs``, if given, are ``node_signs(S)`` computed already (e.g. as the product of
-        the generators' signs, see :func:`descriptors.spectra.generator_signs`).
+        the generators' signs, see :func:`descriptors.bundles.solve.generator_signs`).
         """
         shape = (self.n_dofs, self.n_dofs)
         if signs is None and (S is None or not np.any(S)):
@@ -257,7 +262,7 @@ class Discretization:
     def boundary_dofs(self, loops: np.ndarray | None = None) -> np.ndarray:
         """Global nodes on the boundary (of the given loops only, if ``loops`` is given).
 
-        Loops are numbered as in :func:`descriptors.topology.boundary_loops`.
+        Loops are numbered as in :func:`descriptors.topology.generators.boundary_loops`.
         """
         n = int(self.F.max()) + 1
         vloop = boundary_loops(self.topo, n)
@@ -290,7 +295,7 @@ def discretize(
     order : {1, 2, 3}
     topo : EdgeTopology, optional
     area : (m,) array, optional
-        Face areas from ``L`` (:func:`~descriptors.mesh.face_areas_from_lengths`), when
+        Face areas from ``L`` (:func:`~descriptors.mesh.validate.face_areas_from_lengths`), when
         already computed.
 
     Returns

@@ -37,7 +37,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from .pages import mapped_empty
+from descriptors.linalg.pages import mapped_empty
 
 log = logging.getLogger(__name__)
 

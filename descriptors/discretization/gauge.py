@@ -12,7 +12,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from .topology import EdgeTopology
+from descriptors.topology.generators import EdgeTopology
 
 
 class BundleError(ValueError):

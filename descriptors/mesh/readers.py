@@ -4,7 +4,8 @@ The readers are plain Python/numpy, not libigl's: libigl's readers trust header 
 indices (a 30-byte OFF claiming 10^9 vertices exhausts memory; out-of-range faces are returned
 and crash ``cotmatrix`` later: /work/shared/FACTS.md). Header counts are checked against the
 file size before anything is allocated and face indices against the vertex list; every
-malformed file raises :class:`descriptors.mesh.MeshError` with a one-line message naming the
+malformed file raises :class:`descriptors.mesh.validate.MeshError` with a one-line message naming
+the
 file and the problem. Tokens are parsed with numpy's correctly rounded string-to-double
 conversion, so ASCII files are read exactly (as float64).
 """
@@ -19,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .mesh import MeshError
-from .resources import available_memory
+from descriptors.bundles.memory import available_memory
+from descriptors.mesh.validate import MeshError
 
 log = logging.getLogger(__name__)
 

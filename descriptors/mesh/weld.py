@@ -118,7 +118,9 @@ def weld_tolerance(value: object) -> float | None:
 
 def _checked(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Arrays in the expected form, plus the mask of referenced vertices; raises MeshError."""
-    from .mesh import MeshError  # not at the top: the command line imports this module early
+    from descriptors.mesh.validate import (
+        MeshError,  # not at the top: the command line imports this module early
+    )
 
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F)
@@ -180,7 +182,7 @@ def weld_vertices(
     V : (n, 3) array
         Vertex positions (finite for every referenced vertex).
     F : (m, 3) int array
-        Triangles, indices in range (what :func:`descriptors.mesh.read_mesh` returns).
+        Triangles, indices in range (what :func:`descriptors.mesh.validate.read_mesh` returns).
     tolerance : float
         Fraction of the bounding-box diagonal of the referenced vertices; see
         :data:`DEFAULT_WELD_TOLERANCE`. Vertices within it of each other are merged,
@@ -229,7 +231,7 @@ def weld_vertices(
         distance=distance,
     )
     if len(result.F) == 0:
-        from .mesh import MeshError
+        from descriptors.mesh.validate import MeshError
 
         raise MeshError(
             f"{name + ': ' if name else ''}welding at tolerance {tol:g} collapsed every face"
@@ -247,7 +249,7 @@ def coincident_vertices(
     split (a soup, UV seams) has many; a mesh of genuinely separate parts usually has none.
     Returns 0 for arrays welding could not take (they are reported elsewhere).
     """
-    from .mesh import MeshError
+    from descriptors.mesh.validate import MeshError
 
     try:
         V, F, used = _checked(V, F)

@@ -16,11 +16,11 @@ import logging
 
 import numpy as np
 
-from .lanczos import DEFAULT_BLOCK
+from descriptors.linalg.krylov import DEFAULT_BLOCK
 
 log = logging.getLogger(__name__)
 
-# A relative least-squares fit of the peak-RSS increase of descriptors.cholmod.Factor (METIS
+# A relative least-squares fit of the peak-RSS increase of descriptors.linalg.cholmod.Factor (METIS
 # analysis, supernodal numeric factorization converted to a simplicial factor) on 12 matrices
 # of P1-P3 meshes, 10k-480k unknowns (docs/robustness.md).
 FILL_PER_NLOGN = 61.2

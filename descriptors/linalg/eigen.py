@@ -1,14 +1,14 @@
 """Generalized symmetric eigensolver A f = λ B f by shift-invert Lanczos.
 
 A − σB (σ < 0, so SPD for A positive semidefinite) is factorized once with CHOLMOD, called
-through its C interface in cholespy's library (:mod:`descriptors.cholmod`: one METIS ordering
+through its C interface in cholespy's library (:mod:`descriptors.linalg.cholmod`: one METIS ordering
 and symbolic analysis per sparsity pattern, shared by every matrix with that pattern, e.g. all
 bundles of a mesh; cholespy's own class when that interface cannot be used), or with SuperLU
 when cholespy is unavailable or CHOLMOD refuses the matrix. Two Krylov methods iterate on the
 factorization:
 
 - ``"block"`` (what ``"auto"`` uses): thick-restart block Lanczos in the B-inner product
-  (:mod:`descriptors.lanczos`). It solves blocks of right-hand sides, which CHOLMOD does 2×
+  (:mod:`descriptors.linalg.krylov`). It solves blocks of right-hand sides, which CHOLMOD does 2×
   faster per column than single vectors, and its dense work is BLAS-3 with one pass over the
   basis per step. Pairs whose residual stays above :data:`POLISH_RESIDUAL` get one step of
   inverse iteration and a Rayleigh–Ritz with the others.
@@ -37,9 +37,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from . import cholmod
-from .cholmod import Analyses
-from .lanczos import (
+from descriptors.linalg import cholmod
+from descriptors.linalg.cholmod import Analyses
+from descriptors.linalg.krylov import (
     DEFAULT_BLOCK,
     KrylovError,
     block_krylov_schur,
@@ -331,7 +331,7 @@ def eigensolve(
         Neumann conditions): the block method locks them from the start instead of
         rediscovering them, and their eigenvalues are their Rayleigh quotients. Left to
         ARPACK and the dense path otherwise.
-    analyses : descriptors.cholmod.Analyses, optional
+    analyses : descriptors.linalg.cholmod.Analyses, optional
         Symbolic analyses of sparsity patterns kept between calls: a CHOLMOD factorization of
         a matrix with a pattern seen before (every bundle of a mesh has the trivial bundle's)
         skips the ordering and symbolic factorization.
