@@ -1,6 +1,7 @@
 """Public import path: heat kernel signatures and heat traces on bundles.
 
-The implementation lives in :mod:`descriptors.signatures.heat`; this module keeps the import path the README
+The implementation lives in :mod:`descriptors.signatures.heat`;
+this module keeps the import path the README
 documents.
 """
 

@@ -1,6 +1,7 @@
 """Public import path: flat U(1) bundles: phases per generator and their spectra.
 
-The implementation lives in :mod:`descriptors.bundles.holonomy`; this module keeps the import path the README
+The implementation lives in :mod:`descriptors.bundles.holonomy`;
+this module keeps the import path the README
 documents.
 """
 

@@ -1,6 +1,7 @@
 """Public import path: the nontrivial bundles of smallest first eigenvalue.
 
-The implementation lives in :mod:`descriptors.signatures.lowest_bundles`; this module keeps the import path the README
+The implementation lives in :mod:`descriptors.signatures.lowest_bundles`;
+this module keeps the import path the README
 documents.
 """
 

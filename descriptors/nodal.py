@@ -1,6 +1,7 @@
 """Public import path: zero sets of eigenfunctions and geometry-aware generators.
 
-The implementation lives in :mod:`descriptors.signatures.zero_sets`; this module keeps the import path the README
+The implementation lives in :mod:`descriptors.signatures.zero_sets`;
+this module keeps the import path the README
 documents.
 """
 

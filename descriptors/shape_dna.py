@@ -1,6 +1,7 @@
 """Public import path: multi-bundle Shape-DNA descriptors.
 
-The implementation lives in :mod:`descriptors.signatures.shape_dna`; this module keeps the import path the README
+The implementation lives in :mod:`descriptors.signatures.shape_dna`;
+this module keeps the import path the README
 documents.
 """
 

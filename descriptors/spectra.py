@@ -1,6 +1,7 @@
 """Public import path: spectra of a mesh's bundles: read, prepare, solve.
 
-The implementation lives in :mod:`descriptors.bundles.solve`; this module keeps the import path the README
+The implementation lives in :mod:`descriptors.bundles.solve`;
+this module keeps the import path the README
 documents.
 """
 
