@@ -16,6 +16,7 @@ import logging
 
 import numpy as np
 
+from descriptors.common.machine import available_memory
 from descriptors.linalg.krylov import DEFAULT_BLOCK
 
 log = logging.getLogger(__name__)
@@ -31,18 +32,6 @@ SAFETY = 1.5
 
 class ResourceError(ValueError):
     """A computation that will not fit in the available memory (a user error: too large)."""
-
-
-def available_memory() -> int | None:
-    """``MemAvailable`` of ``/proc/meminfo`` in bytes, or None where it cannot be read."""
-    try:
-        with open("/proc/meminfo", "rb") as fh:
-            for line in fh:
-                if line.startswith(b"MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    return None
 
 
 def format_bytes(b: float) -> str:

@@ -13,17 +13,11 @@ from contextlib import contextmanager
 
 import numpy as np
 
+from descriptors.common.machine import available_cores
+
 
 class BundleWorkerError(RuntimeError):
     """A worker process solving bundles died (killed, e.g. out of memory, or crashed)."""
-
-
-def available_cores() -> int:
-    """Cores this process may run on (its CPU affinity), at least 1."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except (AttributeError, OSError):  # no affinity outside Linux
-        return max(1, os.cpu_count() or 1)
 
 
 def check_workers(workers: int | None, n_bundles: int) -> int:

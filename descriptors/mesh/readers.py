@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from descriptors.bundles.memory import available_memory
+from descriptors.common.machine import available_memory
 from descriptors.mesh.validate import MeshError
 
 log = logging.getLogger(__name__)

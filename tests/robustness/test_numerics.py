@@ -9,6 +9,7 @@ import scipy.sparse.linalg as spla
 
 import descriptors.bundles.memory as resources
 import descriptors.bundles.solve as spectra
+import descriptors.common.machine as machine
 import descriptors.linalg.eigen as eigen
 from descriptors.bundles.memory import ResourceError, check_memory, estimate_factor_memory
 from descriptors.bundles.solve import prepare, solve_bundle
@@ -126,7 +127,7 @@ def test_memory_estimate_and_refusal(problem):
     ):
         check_memory(C, available=1000, k=6)
     assert isinstance(ResourceError("x"), ValueError)  # the CLI maps it to exit 1
-    assert resources.available_memory() is None or resources.available_memory() > 0
+    assert machine.available_memory() is None or machine.available_memory() > 0
 
 
 def test_memory_refusal_through_cli(problem, monkeypatch, tmp_path, capsys):
