@@ -9,50 +9,12 @@ from __future__ import annotations
 
 import json
 import os
-import platform
 import re
 import time
 from pathlib import Path
 
-import numpy as np
-
-from retrieval import store
-
-PACKAGES = (
-    "bundledna",
-    "numpy",
-    "scipy",
-    "libigl",
-    "cholespy",
-    "scikit-learn",
-    "pandas",
-    "matplotlib",
-    "scikit-image",
-    "plotly",
-)
-
-
-def package_versions() -> dict:
-    """Installed versions of the packages that determine the numbers, and Python's."""
-    return {**store.package_versions(PACKAGES), "python": platform.python_version()}
-
-
-def _plain(x):
-    """JSON-compatible copy of numpy scalars/arrays inside nested containers."""
-    if isinstance(x, dict):
-        return {str(k): _plain(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_plain(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _plain(x.tolist())
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, np.floating):
-        v = float(x)
-        return v if np.isfinite(v) else None
-    if isinstance(x, float) and not np.isfinite(x):
-        return None
-    return x
+from descriptors.common.files import json_text, plain, write_text_atomic
+from descriptors.common.provenance import package_versions
 
 
 def write_json(path: str | os.PathLike, doc: dict, params: dict | None = None) -> Path:
@@ -74,15 +36,12 @@ def write_json(path: str | os.PathLike, doc: dict, params: dict | None = None) -
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     full = {
-        "params": _plain(params or {}),
+        "params": plain(params or {}),
         "versions": package_versions(),
         "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-        **_plain(doc),
+        **plain(doc),
     }
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(full, indent=1, allow_nan=False) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    return write_text_atomic(path, json_text(full))
 
 
 def markdown_table(df) -> str:

@@ -33,15 +33,16 @@ import fcntl
 import json
 import numbers
 import os
-import tempfile
 import time
 from dataclasses import asdict, dataclass, fields
-from importlib import metadata
 from pathlib import Path
 
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
+
+from descriptors.common.files import atomic_write, temporary_pattern
+from descriptors.common.provenance import package_versions
 
 SCHEMA_VERSION = 1
 DESCRIPTORS = ("trivial", "multi")
@@ -76,17 +77,6 @@ FAILURES_SCHEMA = pa.schema(
     [("id", pa.string()), ("path", pa.string()), ("sha256", pa.string()), ("error", pa.string())]
 )
 TABLES = {"shapes": SHAPES_SCHEMA, "spectra": SPECTRA_SCHEMA, "failures": FAILURES_SCHEMA}
-
-VERSIONED_PACKAGES = (
-    "bundledna",
-    "numpy",
-    "scipy",
-    "libigl",
-    "cholespy",
-    "scikit-learn",
-    "pandas",
-    "pyarrow",
-)
 
 
 class IndexStoreError(ValueError):
@@ -204,41 +194,16 @@ class IndexParams:
         return cls(**{k: v for k, v in d.items() if k in names})
 
 
-def package_versions(names: tuple[str, ...] = VERSIONED_PACKAGES) -> dict:
-    """Installed versions of the packages that determine the numbers (None when absent)."""
-    out = {}
-    for name in names:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = None
-    return out
-
-
-def _atomic_write(path: Path, write) -> None:
-    """Call ``write(tmp_path)``, then replace ``path`` by the temporary file atomically."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        write(tmp)
-        with open(tmp, "rb+") as fh:  # durable before it becomes visible
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def remove_stale_temporaries(folder: Path) -> list[Path]:
-    """Delete the temporaries of :func:`_atomic_write` left by a killed writer.
+    """Delete the temporaries of :func:`~descriptors.common.files.atomic_write` left by a
+    killed writer.
 
     Only the lock holder may call this (another writer's temporaries are live).
     """
     gone = []
     for name in (*TABLES, "manifest"):
         suffix = "json" if name == "manifest" else "parquet"
-        for tmp in folder.glob(f".{name}.{suffix}.*.tmp"):
+        for tmp in folder.glob(temporary_pattern(f"{name}.{suffix}")):
             try:
                 tmp.unlink()
                 gone.append(tmp)
@@ -378,7 +343,7 @@ class IndexStore:
         def write(tmp):
             Path(tmp).write_text(text, encoding="utf-8")
 
-        _atomic_write(self.manifest_path, write)
+        atomic_write(self.manifest_path, write, durable=True)
 
     # -- tables -----------------------------------------------------------------------------
     def read_table(self, name: str) -> pd.DataFrame:
@@ -443,10 +408,10 @@ class IndexStore:
         table = pa.Table.from_pandas(df, schema=schema, preserve_index=False)
 
         def write(tmp):
-            pq.write_table(table, tmp, write_page_checksum=True)
+            pq.write_table(table, str(tmp), write_page_checksum=True)
 
         self.folder.mkdir(parents=True, exist_ok=True)
-        _atomic_write(self.table_path(name), write)
+        atomic_write(self.table_path(name), write, durable=True)
 
     def read(self) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
         """``(shapes, spectra, failures)``; spectra of uncommitted shapes are dropped."""

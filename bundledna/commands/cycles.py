@@ -18,7 +18,9 @@ import sys
 import time
 from pathlib import Path
 
-from ..output import write_json, write_text_atomic
+from descriptors.common.files import write_text_atomic
+
+from ..output import write_json
 from .common import (
     add_bc_option,
     add_jobs_option,

@@ -14,7 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..output import write_json, write_text_atomic
+from descriptors.common.files import write_text_atomic
+
+from ..output import write_json
 from .common import add_bc_option, add_mesh_options, add_order_option, read_problem_from_args
 
 

@@ -3,15 +3,15 @@
 from __future__ import annotations
 
 import io
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-from ..output import write_json, write_text_atomic
+from descriptors.common.files import write_npz_atomic, write_text_atomic
+
+from ..output import write_json
 from .common import add_jobs_option, add_mesh_options, read_problem_from_args
 
 FORMATS = (".csv", ".npz")
@@ -138,20 +138,6 @@ def write_csv(path: Path, H: np.ndarray, chis, times) -> None:
     write_text_atomic(path, buf.getvalue())
 
 
-def write_npz(path: Path, **arrays) -> None:
-    """``np.savez`` of plain arrays (no objects) through a temporary file and a rename."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".npz")
-    os.close(fd)
-    try:
-        np.savez(tmp, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def vertex_colors(values: np.ndarray) -> np.ndarray:
     """(n,) positive values -> (n, 3) uint8 viridis colours of log(values), min-max scaled."""
     from matplotlib import colormaps
@@ -238,7 +224,7 @@ def run(args) -> int:
     if ext == ".csv":
         write_csv(out, H, chis, times)
     else:
-        write_npz(
+        write_npz_atomic(
             out,
             hks=H,
             times=times,
