@@ -9,8 +9,11 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import json
 import logging
 import sys
+
+from descriptors.linalg.runtime import configure_process
 
 from . import __version__
 
@@ -34,7 +37,7 @@ class UsageError(Exception):
 
 
 def _user_errors() -> tuple[type[BaseException], ...]:
-    from descriptors.linalg.eigen import EigenSolverError
+    from descriptors.linalg.result import EigenSolverError
 
     return (
         UsageError,
@@ -68,10 +71,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from descriptors.bundles.workers import retain_freed_memory, skip_hugepage_advice
-
-    retain_freed_memory()  # bundle after bundle reuses the same memory (see there)
-    skip_hugepage_advice()  # no compaction stall on the first touch of large arrays
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -82,6 +81,11 @@ def main(argv: list[str] | None = None) -> int:
         format="%(levelname)s: %(message)s",
         stream=sys.stderr,
     )
+    # after parsing: --help, --version and usage errors tune nothing; before any command
+    # imports cholespy, which fixes the BLAS CHOLMOD calls
+    configure_process()
+    if args.verbose:
+        _log_provenance()
     # what --weld merged belongs to the summary the user asked for, whatever the log level:
     # its own handler prints it as a plain stderr line
     weld_log = logging.getLogger("descriptors.mesh.weld")
@@ -110,6 +114,13 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     finally:
         weld_log.removeHandler(weld_report)
+
+
+def _log_provenance() -> None:
+    """The package versions, factorization backend and BLAS of this run, on stderr."""
+    from descriptors.provenance import provenance
+
+    logging.getLogger("bundledna").info("provenance: %s", json.dumps(provenance()))
 
 
 def _interrupted(exc: BaseException) -> bool:

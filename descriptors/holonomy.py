@@ -1,25 +1,28 @@
 """Public import path: flat U(1) bundles: phases per generator and their spectra.
 
-The implementation lives in :mod:`descriptors.bundles.holonomy`;
-this module keeps the import path the README
-documents.
+The implementation lives in :mod:`descriptors.discretization.generator_phases` (the oriented
+generators' data, the gauge of given phases and the Hermitian matrices) and
+:mod:`descriptors.bundles.holonomy` (the phases and the spectra); this module keeps the import
+path the README documents.
 """
 
 from descriptors.bundles.holonomy import (  # noqa: F401
     REAL_PHASE_TOL,
-    HolonomyError,
     HolonomySpectrum,
-    HolonomyStructure,
     check_phases,
-    hermitian_matrices,
     holonomy_spectrum,
+    parse_phases,
+    problem_structure,
+    real_chi,
+)
+from descriptors.discretization.generator_phases import (  # noqa: F401
+    HolonomyError,
+    HolonomyStructure,
+    hermitian_matrices,
     holonomy_structure,
     loop_exponents,
     node_phases,
     oriented_faces,
-    parse_phases,
-    problem_structure,
-    real_chi,
     vertex_defects,
 )
 

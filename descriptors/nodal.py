@@ -1,20 +1,22 @@
 """Public import path: zero sets of eigenfunctions and geometry-aware generators.
 
-The implementation lives in :mod:`descriptors.signatures.zero_sets`;
-this module keeps the import path the README
-documents.
+The implementation lives in :mod:`descriptors.signatures.zero_sets` (zero sets) and
+:mod:`descriptors.signatures.geometry_aware` (generator selection); this module keeps the import
+path the README documents.
 """
 
-from descriptors.signatures.zero_sets import (  # noqa: F401
+from descriptors.signatures.geometry_aware import (  # noqa: F401
     MAX_BUNDLES,
-    ZERO_EPS,
     GeneratorSelection,
-    ZeroComponent,
-    ZeroSet,
-    bundle_zero_set,
     geometry_aware_generators,
     independent_subset,
     nontrivial_chis,
+)
+from descriptors.signatures.zero_sets import (  # noqa: F401
+    ZERO_EPS,
+    ZeroComponent,
+    ZeroSet,
+    bundle_zero_set,
     zero_set,
 )
 

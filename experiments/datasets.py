@@ -8,7 +8,7 @@ Classes (several per genus; each class is one geometry, its members are variants
 ``ring_stretched`` ``genus_surface(1)`` (R = 1, r = 0.35) stretched by 1.15 along y
 ``g2_plain``       ``genus_surface(2)``
 ``g2_thick``       ``genus_surface(2)`` with one handle locally thickened (the bump of
-                   :func:`experiments.deformation.genus_case`, offset 0.08)
+                   :func:`experiments.thickening.genus_case`, offset 0.08)
 ``g2_stretched``   ``genus_surface(2)`` stretched by 1.1 along y
 ``g3_plain``       ``genus_surface(3)`` (full dataset only: 64 bundles per shape)
 ``g3_thick``       ``genus_surface(3)`` with its last handle thickened (full dataset only)
@@ -36,6 +36,14 @@ from pathlib import Path
 import igl
 import numpy as np
 
+from descriptors.mesh.readers import read_mesh
+from descriptors.mesh.validate import validate_mesh
+from descriptors.surfaces.genus_surface import genus_surface
+from descriptors.surfaces.perturbations import add_noise, bend, remesh, rigid_motion, scale
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
+from experiments.data import MESHES
+from experiments.thickening import bump_weights
+
 log = logging.getLogger(__name__)
 
 VARIANTS = ("resample", "bend", "noise", "remesh", "moved")
@@ -56,8 +64,6 @@ NOISE = 0.25
 
 def _torus(r: float, nu: int, nv: int, phase: float):
     """Torus of revolution with the sampling grid shifted by ``phase`` cells (same surface)."""
-    from descriptors.surfaces.shapes import torus_of_revolution
-
     V, F = torus_of_revolution(1.0, r, nu, nv)
     # shift the sampling along both angles: a new vertex set on the same surface
     u = np.arctan2(V[:, 1], V[:, 0]) + phase * 2 * np.pi / nu
@@ -75,8 +81,6 @@ def base_shape(cls: str, quick: bool, seed: int | None):
     V : (n, 3) array
     F : (m, 3) int array
     """
-    from descriptors.surfaces.shapes import genus_surface
-
     res = {1: 16, 2: 12, 3: 10} if quick else {1: 24, 2: 18, 3: 14}
     nu, nv = (36, 12) if quick else (60, 20)
     phase = 0.0 if seed is None else float(np.random.default_rng(seed).uniform(0, 1))
@@ -89,8 +93,6 @@ def base_shape(cls: str, quick: bool, seed: int | None):
     if cls.endswith("stretched"):
         V = V * np.array([1.0, 1.15 if g == 1 else 1.1, 1.0])
     elif cls.endswith("thick"):
-        from experiments.deformation import bump_weights
-
         c = (g - 1) * 0.9
         w = bump_weights(V, np.array([c + 1.0, 0.0, 0.0]), 0.8)
         V = V + 0.08 * w[:, None] * igl.per_vertex_normals(V, F)
@@ -106,8 +108,6 @@ def make_member(cls: str, j: int, quick: bool, seed: int):
     kind : str
         The variant kind.
     """
-    from descriptors.surfaces.shapes import add_noise, bend, remesh, rigid_motion, scale
-
     kind = VARIANTS[j % len(VARIANTS)]
     s = seed * 100_003 + sorted(GENUS).index(cls) * 1009 + j
     rng = np.random.default_rng(s)
@@ -167,7 +167,7 @@ def write_dataset(
         for j in range(members):
             V, F, kind = make_member(cls, j, quick, seed)
             rel = f"{cls}/{cls}_{j:02d}_{kind}.off"
-            # ASCII OFF is exact (FACTS.md)
+            # libigl's ASCII OFF keeps every digit (its ASCII PLY would round to ~5e-6)
             igl.write_triangle_mesh(
                 str(out / rel),
                 np.ascontiguousarray(V),
@@ -187,6 +187,82 @@ def write_dataset(
     manifest = out / "manifest.csv"
     with open(manifest, "w", newline="", encoding="utf-8") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    return manifest
+
+
+SHARED_CHOICE = (
+    "kitten.off",
+    "torus.obj",
+    "bob.obj",
+    "rocker-arm2500.obj",
+    "eight.off",
+    "knot.obj",
+    "spot.obj",
+    "bunny.obj",
+)
+
+
+def write_shared_dataset(
+    out: str | os.PathLike,
+    members: int = 5,
+    target_faces: int = 3000,
+    seed: int = 0,
+    meshes: Path = MESHES,
+) -> Path | None:
+    """Classes from the real meshes: each mesh (decimated to ``target_faces``) is a class.
+
+    Members: the decimated mesh, remeshings, bends and noisy copies (kinds cycle as in
+    :func:`write_dataset`). Returns the manifest, or None when the folder is absent.
+    """
+    if not meshes.is_dir():
+        return None
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for n, fname in enumerate(SHARED_CHOICE):
+        path = meshes / fname
+        if not path.is_file():
+            continue
+        try:
+            V, F = read_mesh(path)
+            V, F, _ = validate_mesh(V, F)
+            if len(F) > target_faces:
+                U, G, _, _ = igl.decimate(
+                    np.asfortranarray(V), np.asfortranarray(F, dtype=np.int32), target_faces
+                )
+                V, F, _ = validate_mesh(np.asarray(U, float), np.asarray(G, np.int64))
+        except ValueError as exc:
+            log.warning("shared mesh %s skipped: %s", fname, exc)
+            continue
+        cls = Path(fname).stem
+        (out / cls).mkdir(exist_ok=True)
+        for j in range(members):
+            kind = ("original", "remesh", "bend", "noise", "remesh")[j % 5]
+            s = seed * 10007 + n * 101 + j
+            if kind == "remesh":
+                W, G = remesh(V, F, seed=s)
+            elif kind == "bend":
+                W, G = bend(V, 0.5 / np.ptp(V[:, 0]), axis=0, normal=2), F
+            elif kind == "noise":
+                W, G = add_noise(V, F, 0.1, seed=s), F
+            else:
+                W, G = V, F
+            W = rigid_motion(W, seed=s)
+            rel = f"{cls}/{cls}_{j:02d}_{kind}.off"
+            igl.write_triangle_mesh(
+                str(out / rel),
+                np.ascontiguousarray(W),
+                np.ascontiguousarray(G, dtype=np.int64),
+                igl.FileEncoding.Ascii,
+            )
+            rows.append({"path": rel, "label": cls, "variant": kind})
+    if not rows:
+        return None
+    manifest = out / "manifest.csv"
+    with open(manifest, "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=["path", "label", "variant"])
         w.writeheader()
         w.writerows(rows)
     return manifest

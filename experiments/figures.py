@@ -6,8 +6,8 @@
 - Validation table (:func:`validation_table`): eigenvalue errors against the analytic spectra of
   the flat torus, cylinder, Klein bottle and Möbius strip, and against the 1-D Sturm–Liouville
   reference of the torus of revolution, for P1/P2/P3 at a few resolutions (CSV + Markdown).
-- Figs. 8 and 5 come from ``experiments.figures_hks`` and ``experiments.figures_cycles`` (other
-  modules), called by :func:`main` when they exist.
+- Figs. 8 and 5 come from :mod:`experiments.figures_hks` and :mod:`experiments.figures_cycles`,
+  called by :func:`main`.
 
 Bundle labels of the reference spectra are holonomy bits along known loops (``seam_loops``,
 ``torus_loops``); a computed bundle is matched to its analytic label by its holonomies along the
@@ -16,21 +16,39 @@ same loops, so the comparison does not depend on which generators tree–cotree 
 
 from __future__ import annotations
 
-import importlib
-import logging
 import os
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
+import igl
 import numpy as np
 import pandas as pd
 
-from descriptors.bundles.solve import load_mesh, prepare, solve_bundles
+from descriptors.bundles.problem import load_mesh, prepare
+from descriptors.bundles.solve import solve_bundles
+from descriptors.surfaces.flat_nonorientable import (
+    flat_klein_bottle,
+    flat_klein_bottle_eigenvalues,
+    flat_moebius_eigenvalues,
+    flat_moebius_strip,
+)
+from descriptors.surfaces.flat_orientable import (
+    flat_cylinder,
+    flat_cylinder_eigenvalues,
+    flat_torus,
+    flat_torus_eigenvalues,
+)
+from descriptors.surfaces.genus_surface import genus_surface
+from descriptors.surfaces.seams import seam_loops
+from descriptors.surfaces.sturm_liouville import torus_of_revolution_eigenvalues
+from descriptors.surfaces.torus_of_revolution import torus_loops, torus_of_revolution
+from experiments import figures_cycles, figures_hks
 from experiments.data import MESHES
-from experiments.deformation import holonomies
-
-log = logging.getLogger(__name__)
+from experiments.labelled_spectra import holonomies
+from experiments.outputs import markdown_table, write_json
+from experiments.report.render import render_panels, render_scalar
 
 # Stated bounds of the validation table: max relative error over the first K_VALID eigenvalues
 # of every bundle at the finest resolution (flat shapes, exact geometry) and for the torus of
@@ -55,39 +73,37 @@ def _rel_err(lam: np.ndarray, ref: np.ndarray) -> np.ndarray:
 
 
 def _flat_cases(res: int):
-    from descriptors.surfaces import shapes as S
-
     a, b = 1.0, 1.3
     n1, n2 = res, int(round(res * 1.3)) // 2 * 2
     yield (
         "flat torus",
         "neumann",
-        S.flat_torus(a, b, n1, n2),
-        S.seam_loops("torus", n1, n2),
-        lambda chi, k: S.flat_torus_eigenvalues(a, b, chi, k),
+        flat_torus(a, b, n1, n2),
+        seam_loops("torus", n1, n2),
+        lambda chi, k: flat_torus_eigenvalues(a, b, chi, k),
     )
     for bc in ("neumann", "dirichlet"):
         yield (
             f"flat cylinder ({bc})",
             bc,
-            S.flat_cylinder(a, b, n1, n2),
-            S.seam_loops("cylinder", n1, n2),
-            lambda chi, k, bc=bc: S.flat_cylinder_eigenvalues(a, b, chi[0], k, bc),
+            flat_cylinder(a, b, n1, n2),
+            seam_loops("cylinder", n1, n2),
+            lambda chi, k, bc=bc: flat_cylinder_eigenvalues(a, b, chi[0], k, bc),
         )
     yield (
         "flat Klein bottle",
         "neumann",
-        S.flat_klein_bottle(a, b, n1, n2),
-        S.seam_loops("klein", n1, n2),
-        lambda chi, k: S.flat_klein_bottle_eigenvalues(a, b, chi, k),
+        flat_klein_bottle(a, b, n1, n2),
+        seam_loops("klein", n1, n2),
+        lambda chi, k: flat_klein_bottle_eigenvalues(a, b, chi, k),
     )
     for bc in ("neumann", "dirichlet"):
         yield (
             f"flat Möbius strip ({bc})",
             bc,
-            S.flat_moebius_strip(a, b, n1, n2),
-            S.seam_loops("moebius", n1, n2),
-            lambda chi, k, bc=bc: S.flat_moebius_eigenvalues(a, b, chi[0], k, bc),
+            flat_moebius_strip(a, b, n1, n2),
+            seam_loops("moebius", n1, n2),
+            lambda chi, k, bc=bc: flat_moebius_eigenvalues(a, b, chi[0], k, bc),
         )
 
 
@@ -112,10 +128,6 @@ def validation_table(out: str | os.PathLike, quick: bool = False, k: int = K_VAL
         eigenvalues, ``bundles`` matched, and the observed ``rate`` against the previous
         resolution (log error / log h).
     """
-    from descriptors.surfaces.shapes import torus_loops, torus_of_revolution
-    from descriptors.surfaces.sturm_liouville import torus_of_revolution_eigenvalues
-    from experiments.report import markdown_table, write_json
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     flat_res = (6, 12) if quick else (8, 16, 32)
@@ -248,10 +260,6 @@ def fig7_spectra(out: str | os.PathLike, quick: bool = False, k: int = 30) -> di
     Writes ``fig7_spectra.png`` (λ_i vs i per bundle, and the spectra as bar codes),
     ``fig7_shape.png`` (the shape with its generator loops) and ``fig7_spectra.csv/json``.
     """
-    from descriptors.surfaces.shapes import genus_surface
-    from experiments.render import render_scalar
-    from experiments.report import write_json
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     resolution = 16 if quick else 30
@@ -333,17 +341,12 @@ def fig7_spectra(out: str | os.PathLike, quick: bool = False, k: int = 30) -> di
 def _surface_with_boundary(shared: bool):
     path = MESHES / "eight-hole.off"
     if shared and path.is_file():
-        import igl
-
         V, F = load_mesh(path)
         V, F = igl.upsample(V, F)  # smoother pictures; the geometry (flat faces) is unchanged
         return V, F, "eight-hole.off (once midpoint-upsampled)"
-    from descriptors.surfaces.shapes import genus_surface
 
     V, F = genus_surface(2, 24)
     keep = np.linalg.norm(V[F].mean(axis=1) - np.array([1.9, 0.0, 0.0]), axis=1) > 0.3
-    import igl
-
     V, F, _, _ = igl.remove_unreferenced(V, F[keep])
     return V, F, "genus_surface(2, 24) with a disk cut at (1.9, 0, 0)"
 
@@ -357,9 +360,6 @@ def fig9_boundary(
     ``fig9_eigenfunctions.png`` (first eigenfunction of the trivial and of one nontrivial bundle
     under both), and ``fig9_boundary.csv/json``.
     """
-    from experiments.render import render_panels
-    from experiments.report import write_json
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     V, F, name = _surface_with_boundary(shared)
@@ -404,8 +404,6 @@ def fig9_boundary(
     plt.close(fig)
     # first eigenfunctions: trivial, and the nontrivial bundle with the smallest Neumann λ_0
     nontriv = min((b for b in sN.bundles if not b.trivial), key=lambda b: b.eigenvalues[0])
-    import igl
-
     panels = []
     for bc, (problem, spec) in res.items():
         rim = [problem.V[np.r_[lp, lp[:1]]] for lp in igl.boundary_loop_all(problem.F)]
@@ -450,27 +448,23 @@ def fig9_boundary(
     return doc
 
 
-def _other_figure(module: str, call) -> bool:
-    """Run another engineer's figure module; report (not raise) when it is absent or fails."""
+def _optional_figure(module: str, call: Callable[[], object]) -> bool:
+    """Draw the figures of another module; a failure is reported on stderr, not raised, so that
+    one failing figure does not stop the others."""
     try:
-        mod = importlib.import_module(module)
-    except ImportError:
-        log.warning("%s not available; figure skipped", module)
-        return False
-    try:
-        call(mod)
+        call()
     except SystemExit as exc:  # argparse-based mains may exit
         if exc.code not in (0, None):
             print(f"warning: {module} exited with {exc.code}", file=sys.stderr)
             return False
-    except Exception as exc:  # another engineer's module: report, do not stop the figures
+    except Exception as exc:  # report, do not stop the figures
         print(f"warning: {module} failed: {type(exc).__name__}: {exc}", file=sys.stderr)
         return False
     return True
 
 
 def main(out: str | os.PathLike, quick: bool = False, shared: bool = True) -> dict:
-    """All figures: 7, 9, the validation table, and 8 and 5 when their modules exist."""
+    """All figures: 7, 9, the validation table, 8 and 5."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     docs = {}
@@ -487,10 +481,10 @@ def main(out: str | os.PathLike, quick: bool = False, shared: bool = True) -> di
     hks_args = [str(out / "fig8_hks.png")] + (["--k", "40"] if quick else [])
     if not shared:
         hks_args += ["--mesh", "/nonexistent-use-torus"]
-    docs["fig8"] = _other_figure("experiments.figures_hks", lambda m: m.main(hks_args))
+    docs["fig8"] = _optional_figure("experiments.figures_hks", lambda: figures_hks.main(hks_args))
     # Fig. 5 and the zero-set figures go to their own folder (their module names the files)
-    docs["fig5"] = _other_figure(
+    docs["fig5"] = _optional_figure(
         "experiments.figures_cycles",
-        lambda m: m.main(out / "fig5_cycles", max_bundles=15 if quick else 255),
+        lambda: figures_cycles.main(out / "fig5_cycles", max_bundles=15 if quick else 255),
     )
     return docs

@@ -1,10 +1,10 @@
-"""Figures of bundle eigenfunctions and zero-set cycles (seed Figs. 3–5), as PNG + JSON.
+"""Figures of bundle eigenfunctions and zero-set cycles (the paper's Figs. 3–5), as PNG + JSON.
 
 Each ``fig_*`` function writes PNGs into ``out_dir`` and returns a dict of the raw numbers
 (eigenvalues, cycle lengths, classes), which :func:`main` also writes as ``cycles_figures.json``.
 The real meshes of ``data/meshes`` are used (see :mod:`experiments.data`); where one is
 missing, a generated surface stands in (a torus of revolution, and
-``descriptors.surfaces.shapes.genus_surface`` for genus 2–4).
+``descriptors.surfaces.genus_surface.genus_surface`` for genus 2–4).
 
 Usage: ``python -m experiments.figures_cycles OUT_DIR``.
 """
@@ -19,11 +19,14 @@ from pathlib import Path
 
 import numpy as np
 
-from descriptors.bundles.solve import load_mesh, prepare, solve_bundles
-from descriptors.signatures.zero_sets import bundle_zero_set, geometry_aware_generators
+from descriptors.bundles.problem import load_mesh, prepare
+from descriptors.bundles.solve import solve_bundles
+from descriptors.signatures.geometry_aware import geometry_aware_generators
+from descriptors.signatures.zero_sets import bundle_zero_set
+from descriptors.surfaces.genus_surface import genus_surface
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 from experiments.data import MESHES
-
-from .render import render_panels
+from experiments.report.render import render_panels
 
 log = logging.getLogger(__name__)
 
@@ -45,19 +48,18 @@ def _mesh(name: str, genus_fallback: int | None = None):
         V, F = load_mesh(path)
         view, up = VIEWS.get(name, ((20.0, -60.0), "z"))
         return name, V, F, view, up
-    from descriptors.surfaces import shapes
 
     if genus_fallback in (None, 1):
-        V, F = shapes.torus_of_revolution(1.0, 0.4, 80, 32)
+        V, F = torus_of_revolution(1.0, 0.4, 80, 32)
         return "torus(R=1,r=0.4)", V, F, *VIEWS["torus"]
-    V, F = shapes.genus_surface(genus_fallback, resolution=40)
+    V, F = genus_surface(genus_fallback, resolution=40)
     return f"genus_surface({genus_fallback})", V, F, (60.0, -70.0), "z"
 
 
 def fig_eigenfunction(out_dir: Path) -> dict:
-    """Seed Fig. 3: first eigenfunction of a nontrivial bundle, diverging colours, |f| iso-lines,
-    zero set in black. Values are drawn per corner in the gauge, so the colour jumps (red ↔
-    blue) only across the transition set, where the section changes sign by definition."""
+    """The paper's Fig. 3: first eigenfunction of a nontrivial bundle, diverging colours, |f|
+    iso-lines, zero set in black. Values are drawn per corner in the gauge, so the colour jumps
+    (red ↔ blue) only across the transition set, where the section changes sign by definition."""
     label, V, F, view, up = _mesh("kitten.off", 1)
     problem = prepare(V, F)
     spectra = solve_bundles(problem, 1, "all")
@@ -94,7 +96,7 @@ def fig_eigenfunction(out_dir: Path) -> dict:
 
 
 def fig_cycles(out_dir: Path, names=("kitten.off", "eight.off"), max_panels: int = 6) -> dict:
-    """Seeds Figs. 4–5: zero sets of first eigenfunctions of several bundles, one panel each
+    """The paper's Figs. 4–5: zero sets of first eigenfunctions of several bundles, one panel each
     (the ``max_panels`` shortest), drawn over the surface coloured by |f|."""
     out = {}
     for i, name in enumerate(names):
@@ -150,7 +152,7 @@ def fig_cycles(out_dir: Path, names=("kitten.off", "eight.off"), max_panels: int
 
 
 def fig_generators(out_dir: Path, max_bundles: int | None = 255) -> dict:
-    """Seed Fig. 5: geometry-aware homology generators for genus 1–4, one panel per shape,
+    """The paper's Fig. 5: geometry-aware homology generators for genus 1–4, one panel per shape,
     each selected cycle in its own colour."""
     specs = [("kitten.off", 1), ("eight.off", 2), ("genus3.off", 3), ("fertility.obj", 4)]
     panels, out = [], {}

@@ -1,4 +1,4 @@
-"""Seed Fig. 8: heat kernel signatures of the trivial and the nontrivial bundles at several times.
+"""The paper's Fig. 8: heat kernel signatures of the trivial and nontrivial bundles over time.
 
 Rows are bundles, columns times; each column shares one colour range (log HKS) so the rows can
 be compared: where the active loop passes, the nontrivial HKS is lower ("cools down").
@@ -16,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-from descriptors.bundles.solve import load_mesh, prepare, solve_bundles
+from descriptors.bundles.problem import load_mesh, prepare
+from descriptors.bundles.solve import solve_bundles
 from descriptors.signatures.heat import auto_times, spectra_hks
-from descriptors.surfaces.shapes import torus_of_revolution
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 from experiments.data import MESHES
-
-from .render import render_panels
+from experiments.report.render import render_panels
 
 log = logging.getLogger(__name__)
 

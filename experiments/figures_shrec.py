@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from experiments.shrec_robustness import DESCRIPTORS, MEASURES
+from experiments.outputs import markdown_table
+from experiments.shrec_evaluation import DESCRIPTORS, MEASURES
 
 
 def _cell(r: dict, m: str) -> str:
@@ -19,8 +20,6 @@ def _cell(r: dict, m: str) -> str:
 
 def markdown(doc: dict) -> str:
     """The tables of the benchmark as Markdown."""
-    from experiments.report import markdown_table
-
     parts = []
     table = pd.DataFrame(doc["table"])
     order = [*doc["transformations"], "all", "beta changed", "beta kept"]

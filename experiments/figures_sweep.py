@@ -1,5 +1,8 @@
 """Outputs of the holonomy sweep (:mod:`experiments.holonomy_sweep`): the table, the JSON
 document and the figure of SNR against the holonomy phase.
+
+Everything here reads a :class:`experiments.sweep_result.SweepResult`; the sweep itself imports
+this module to write its outputs.
 """
 
 from __future__ import annotations
@@ -9,11 +12,11 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
-from experiments.deformation import (
-    METRICS,
-)
-from experiments.holonomy_sweep import SweepResult, fixed_setting_curve, verdict
+from experiments.outputs import markdown_table, write_json
+from experiments.snr import METRICS
+from experiments.sweep_result import SweepResult, fixed_setting_curve, verdict
 
 
 def _case_doc(res: SweepResult) -> dict:
@@ -119,10 +122,6 @@ def write_outputs(
     dict
         The JSON document (without parameters and versions).
     """
-    import pandas as pd
-
-    from experiments.report import markdown_table, write_json
-
     results = [results] if isinstance(results, SweepResult) else list(results)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -1,13 +1,13 @@
-"""A sensitivity-optimal linear combination of all bundles' eigenvalues (issue 12, item 3).
+"""A sensitivity-optimal linear combination of all bundles' eigenvalues.
 
 The deformation experiment (:mod:`experiments.deformation`) measures, per bundle, the SNR of a
 handle's thickening against perturbed copies of frame 1. Here every bundle's area-normalized
 eigenvalues are concatenated into one feature vector ``f`` (labels fixed by holonomy as in
-:func:`experiments.deformation.labelled_spectra`; the trivial bundle without λ₀ = 0), optionally
-log-transformed, and projected on the Fisher direction ``w = Σ⁻¹ d``: ``d = f(last frame) −
-f(frame 1)`` and ``Σ`` the Ledoit–Wolf shrunk covariance of ``f(draw) − f(frame 1)`` over the
-perturbed copies of frame 1 (normal-noise draws and remeshings pooled). The held-out SNR of frame
-t is ``|wᵀ(f_t − f_1)| / std_draws wᵀ(f_draw − f_1)``.
+:func:`experiments.labelled_spectra.labelled_spectra`; the trivial bundle without λ₀ = 0),
+optionally log-transformed, and projected on the Fisher direction ``w = Σ⁻¹ d``:
+``d = f(last frame) − f(frame 1)`` and ``Σ`` the Ledoit–Wolf shrunk covariance of
+``f(draw) − f(frame 1)`` over the perturbed copies of frame 1 (normal-noise draws and
+remeshings pooled). The held-out SNR of frame t is ``|wᵀ(f_t − f_1)| / std_draws wᵀ(f_draw − f_1)``.
 
 Folds
 -----
@@ -37,29 +37,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 from sklearn.covariance import LedoitWolf
 
-from experiments.deformation import (
-    K_GRID,
-    METRICS,
-    Case,
-    _descriptors,
-    _dist,
-    case_spectra,
-    genus_case,
-    kitten_case,
-)
+from experiments.figures_fisher import markdown, plot
+from experiments.fisher_result import GOAL, METHODS, FisherResult, table_rows
+from experiments.labelled_spectra import case_spectra
+from experiments.outputs import write_json
+from experiments.snr import K_GRID, METRICS, descriptor_vectors, distance
+from experiments.thickening import KITTEN, Case, genus_case, kitten_case
 
 TRANSFORMS = ("linear", "log")
-METHODS = (
-    "fisher_all",
-    "fisher_trivial",
-    "projection_trivial",
-    "trivial",
-    "pooled",
-    "best_bundle",
-)
-GOAL = 1.5
 
 
 # ---------------------------------------------------------------------------------------------
@@ -92,7 +80,7 @@ def collect(
 ) -> CaseData:
     """Spectra of the thickening frames and of noise draws and remeshings of frame 1.
 
-    The spectra of :func:`experiments.deformation.case_spectra` (the deformation experiment's
+    The spectra of :func:`experiments.labelled_spectra.case_spectra` (the deformation experiment's
     seeds and labelling by holonomy), with the noise draws and matched remeshings pooled.
 
     Parameters
@@ -227,9 +215,11 @@ def fit_fisher(
 
 def distance_snr(data: CaseData, name: str, k: int, metric: str, idx: np.ndarray) -> np.ndarray:
     """``d_t / std`` of the distance to frame 1 over the draws ``idx`` (as in ``run_case``)."""
-    ref = _descriptors(data.frames[0], k)[name]
-    d = np.array([_dist(_descriptors(s, k)[name], ref, metric) for s in data.frames])
-    spread = np.std([_dist(_descriptors(data.draws[i], k)[name], ref, metric) for i in idx], ddof=1)
+    ref = descriptor_vectors(data.frames[0], k)[name]
+    d = np.array([distance(descriptor_vectors(s, k)[name], ref, metric) for s in data.frames])
+    spread = np.std(
+        [distance(descriptor_vectors(data.draws[i], k)[name], ref, metric) for i in idx], ddof=1
+    )
     return d / spread if spread > 0 else np.full(len(d), np.inf)
 
 
@@ -243,24 +233,6 @@ def _select(data: CaseData, name: str, fit: np.ndarray, kgrid) -> tuple[int, str
 # ---------------------------------------------------------------------------------------------
 # The experiment
 # ---------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class FisherResult:
-    """Held-out SNR curves of one case in both fold directions."""
-
-    case: str
-    frames: int
-    n_noise: int
-    n_remesh: int
-    remeshes_total: int
-    snr: dict  # direction ("A->B", "B->A") -> method -> (frames,) held-out SNR
-    selected: dict  # direction -> method -> what the fit fold chose
-    seconds: float
-
-    def mean_snr(self, method: str) -> np.ndarray:
-        """SNR curve averaged over the two fold directions."""
-        return np.mean([self.snr[d][method] for d in self.snr], axis=0)
 
 
 def evaluate(data: CaseData, k: int, seed: int = 0) -> tuple[dict, dict]:
@@ -325,102 +297,8 @@ def run_case(
 # ---------------------------------------------------------------------------------------------
 
 
-def table_rows(results: list[FisherResult]) -> list[dict]:
-    """One row per case: held-out SNR at the last frame per method and direction."""
-    rows = []
-    for r in results:
-        row = {"case": r.case, "draws": f"{r.n_noise} noise + {r.n_remesh} remesh"}
-        for m in METHODS:
-            a, b = (float(r.snr[d][m][-1]) for d in ("A->B", "B->A"))
-            row[f"{m}_AB"], row[f"{m}_BA"], row[m] = a, b, 0.5 * (a + b)
-        row["fisher_all/trivial"] = row["fisher_all"] / row["trivial"]
-        row["fisher_trivial/trivial"] = row["fisher_trivial"] / row["trivial"]
-        row["best_bundle/trivial"] = row["best_bundle"] / row["trivial"]
-        row["fisher_all/fisher_trivial"] = row["fisher_all"] / row["fisher_trivial"]
-        row["goal_reached"] = bool(row["fisher_all/trivial"] >= GOAL)
-        row["seconds"] = r.seconds
-        rows.append(row)
-    return rows
-
-
-def markdown(rows: list[dict]) -> str:
-    """The SNR table (last frame, mean of the two fold directions; A→B / B→A in brackets)."""
-    ratios = ["fisher_all/trivial", "fisher_trivial/trivial", "fisher_all/fisher_trivial"]
-    head = ["case", "draws", *METHODS, *ratios]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for r in rows:
-        cells = [r["case"], r["draws"]]
-        cells += [f"{r[m]:.1f} ({r[m + '_AB']:.1f} / {r[m + '_BA']:.1f})" for m in METHODS]
-        cells += [f"{r[q]:.2f}" for q in ratios]
-        lines.append("| " + " | ".join(cells) + " |")
-    lines.append("")
-    lines.append(
-        "Held-out SNR at the last frame under remeshing plus noise (mean of the two fold "
-        "directions; fit A → score B / fit B → score A in brackets). Goal: fisher_all/trivial "
-        f"≥ {GOAL}."
-    )
-    return "\n".join(lines) + "\n"
-
-
-def plot(results: list[FisherResult], path: Path) -> None:
-    """SNR against frame per case, every method (mean of the two fold directions)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    style = {
-        "fisher_all": dict(color="black", lw=2.2, label="Fisher, all bundles"),
-        "fisher_trivial": dict(color="tab:gray", lw=1.8, ls="--", label="Fisher, trivial only"),
-        "projection_trivial": dict(
-            color="tab:purple", lw=1.2, ls="-.", label="trivial, unweighted projection w = d"
-        ),
-        "trivial": dict(color="tab:blue", lw=1.4, label="trivial Shape-DNA"),
-        "pooled": dict(color="tab:green", lw=1.4, label="pooled descriptor"),
-        "best_bundle": dict(color="tab:red", lw=1.4, ls=":", label="best single bundle"),
-    }
-    fig, axes = plt.subplots(
-        1, len(results), figsize=(4.8 * len(results), 4.2), dpi=100, squeeze=False
-    )
-    for ax, r in zip(axes[0], results, strict=True):
-        frames = np.arange(1, r.frames + 1)
-        for m in METHODS:
-            ax.plot(frames, r.mean_snr(m), **style[m])
-        ratio = r.mean_snr("fisher_all")[-1] / r.mean_snr("trivial")[-1]
-        ax.set_title(
-            f"{r.case} ({r.n_noise} noise + {r.n_remesh} remesh draws)\n"
-            f"last frame: Fisher-all / trivial = {ratio:.2f}",
-            fontsize=9,
-        )
-        ax.set_yscale("symlog", linthresh=1.0)
-        ax.set_ylim(bottom=0.0)
-        ax.set_xlabel("frame")
-        ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel("held-out SNR (remeshing + noise)")
-    # below the panels: inside, the legend hides the early frames
-    fig.legend(
-        *axes[0][0].get_legend_handles_labels(),
-        loc="lower center",
-        ncol=len(METHODS),
-        fontsize=8,
-        bbox_to_anchor=(0.5, 0.0),
-    )
-    fig.suptitle(
-        "Sensitivity-optimal combination of bundles: SNR on held-out draws "
-        "(mean of both fold directions)",
-        fontsize=10,
-    )
-    fig.tight_layout(rect=(0, 0.07, 1, 1))
-    fig.savefig(path)
-    plt.close(fig)
-
-
 def write_outputs(results: list[FisherResult], out: Path, params: dict) -> dict:
     """Write ``fisher.json``, ``fisher.csv``, ``fisher.md`` and ``fisher.png``."""
-    import pandas as pd
-
-    from experiments.report import write_json
-
     out.mkdir(parents=True, exist_ok=True)
     rows = table_rows(results)
     pd.DataFrame(rows).to_csv(out / "fisher.csv", index=False)
@@ -466,8 +344,6 @@ def main(
     dict
         The document written to ``fisher.json``.
     """
-    from experiments.deformation import KITTEN
-
     out = Path(out)
 
     def progress(msg):

@@ -1,19 +1,18 @@
 """Fuzz the mesh readers: mutated OBJ/OFF/PLY/STL files must give a mesh or a MeshError.
 
-    python -m experiments.fuzz_reader --seconds 300            # fuzz
-    descriptors.mesh.readers.read_mesh
+    python -m experiments.fuzz_reader --seconds 300               # fuzz read_mesh
     python -m experiments.fuzz_reader --seconds 30 --target igl   # show libigl's own failures
-    python -m experiments.fuzz_reader --make-seeds              # (re)write the seed files
+    python -m experiments.fuzz_reader --make-seeds                # (re)write the seed files
 
 Hypothesis draws the mutations (a seed file, then a list of edits: truncation, byte flips and
 insertions, random bytes, header counts made huge or negative, numbers replaced by NaN/Inf/
 overflowing tokens, non-UTF-8 bytes, deleted/duplicated lines, splices of two seeds, a wrong
 extension). Each input is written to a temporary file and handed to a *worker subprocess*
-(address space limited by RLIMIT_AS) that runs ``read_mesh`` and ``validate_mesh``; the parent
-waits with a timeout, so a crash (the worker dies on a signal), a hang (timeout), a memory blow-up
-(MemoryError or death under the limit) or any exception other than MeshError is recorded as a
-finding, the input is saved under ``--out`` and the worker restarted. Exit status 1 when
-anything was found.
+(:mod:`experiments.fuzz_worker`, address space limited by RLIMIT_AS) that runs ``read_mesh``
+and ``validate_mesh``; the parent waits with a timeout, so a crash (the worker dies on a
+signal), a hang (timeout), a memory blow-up (MemoryError or death under the limit) or any
+exception other than MeshError is recorded as a finding, the input is saved under ``--out``
+and the worker restarted. Exit status 1 when anything was found.
 """
 
 from __future__ import annotations
@@ -23,6 +22,8 @@ import hashlib
 import json
 import os
 import random
+import re
+import selectors
 import shutil
 import subprocess
 import sys
@@ -31,10 +32,15 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import igl
+import numpy as np
+
+from descriptors.surfaces.sphere import sphere
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
+
 SEEDS = Path(__file__).resolve().parents[1] / "tests" / "robustness" / "seeds"
 EXTENSIONS = (".off", ".obj", ".ply", ".stl")
 TIMEOUT = 10.0  # seconds per input; the largest seed reads in milliseconds
-MEMORY_LIMIT = 2 << 30  # RLIMIT_AS of the worker, bytes
 
 _TOKENS = (
     b"nan",
@@ -68,51 +74,8 @@ _TOKENS = (
 
 
 # --------------------------------------------------------------------------------------------
-# worker: one process reading files named on stdin, answering one JSON line each
+# the worker process (experiments.fuzz_worker), restarted after a crash or a hang
 # --------------------------------------------------------------------------------------------
-
-
-def _worker(target: str) -> None:
-    import resource
-
-    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
-    import logging
-
-    logging.disable(logging.CRITICAL)
-    from descriptors.mesh.readers import read_mesh
-    from descriptors.mesh.validate import MeshError, validate_mesh
-
-    if target == "igl":
-        import igl
-        import numpy as np
-    # the protocol gets its own copy of stdout; libigl prints to fd 1 (even echoing binary
-    # input), so fd 1 is pointed at stderr (discarded by the parent)
-    out = os.fdopen(os.dup(1), "w")
-    os.dup2(2, 1)
-    for line in sys.stdin:
-        path = line.rstrip("\n")
-        try:
-            if target == "igl":
-                # libigl's reader, then the first call that trusts its output
-                V, F = igl.read_triangle_mesh(path)
-                if F.size and F.shape[1] == 3 and len(V):
-                    igl.cotmatrix(np.asarray(V, float), np.asarray(F, np.int64))
-                status = "read"
-            else:
-                V, F = read_mesh(path)
-                validate_mesh(V, F)
-                status = "read"
-        except RuntimeError as exc:  # libigl's own refusal ("Failed to read mesh from")
-            status = "refused" if target == "igl" else f"bug: RuntimeError: {str(exc)[:200]}"
-        except MeshError as exc:
-            status = "refused"
-            msg = str(exc)
-            if "\n" in msg or not msg:
-                status = f"bug: MeshError message not one line: {msg!r}"
-        except Exception as exc:  # everything else is a finding
-            status = f"bug: {type(exc).__name__}: {str(exc)[:200]}"
-        out.write(json.dumps({"status": status}) + "\n")
-        out.flush()
 
 
 class _Worker:
@@ -124,7 +87,7 @@ class _Worker:
     def start(self) -> None:
         env = dict(os.environ, OPENBLAS_NUM_THREADS="1", PYTHONFAULTHANDLER="")
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "experiments.fuzz_reader", "--worker", "--target", self.target],
+            [sys.executable, "-m", "experiments.fuzz_worker", self.target],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             stderr=subprocess.DEVNULL,
@@ -136,8 +99,6 @@ class _Worker:
 
     def run(self, path: str, timeout: float = TIMEOUT) -> str:
         """Status of one input: 'read', 'refused', 'bug: …', 'crash: …' or 'hang'."""
-        import selectors
-
         assert self.proc is not None and self.proc.stdin and self.proc.stdout
         try:
             self.proc.stdin.write(path + "\n")
@@ -184,11 +145,6 @@ class _Worker:
 
 def make_seeds(folder: Path = SEEDS) -> list[Path]:
     """Write small valid meshes in every format (generated shapes) into ``folder``."""
-    import igl
-    import numpy as np
-
-    from descriptors.surfaces.shapes import sphere, torus_of_revolution
-
     folder.mkdir(parents=True, exist_ok=True)
     tet_v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
     tet_f = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
@@ -233,8 +189,6 @@ def seed_files(folder: Path = SEEDS) -> list[Path]:
 
 
 def _number_spans(data: bytes) -> list[tuple[int, int]]:
-    import re
-
     return [m.span() for m in re.finditer(rb"-?\d+(\.\d+)?(e-?\d+)?", data[:20000])]
 
 
@@ -395,11 +349,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--make-seeds", action="store_true", help="write the seed files and exit")
-    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
-    if args.worker:
-        _worker(args.target)
-        return 0
     if args.make_seeds:
         for p in make_seeds():
             print(p, file=sys.stderr)

@@ -5,8 +5,9 @@ problem,
 and every frame, noise draw and remeshing has its own tree–cotree generators. The bundle is
 therefore fixed by its holonomies along a basis of reference loops (frame 1's generator loops,
 as in the deformation experiment; on a remeshing, those loops transferred with
-:func:`experiments.deformation.transfer_loop`). On each mesh, E (row j: the
-:func:`~descriptors.bundles.holonomy.loop_exponents` of reference loop j) is an integer matrix with
+:func:`experiments.thickening.transfer_loop`). On each mesh, E (row j: the
+:func:`~descriptors.discretization.generator_phases.loop_exponents` of reference loop j) is an
+integer matrix with
 ``E a = h`` (mod 1) for the generator phases ``a`` and the reference holonomies ``h``; it must be
 unimodular (the loops a basis of H_1 over the integers), and then ``a = E⁻¹ h`` is an integer
 transform, well defined mod 1.
@@ -18,7 +19,7 @@ loop (completed by reference loops when β > 2, which get phase 0) form an integ
 bundle's generator phases there are ``M⁻¹ (t, 0, …)`` and its reference holonomies
 ``h = t · w`` with the integer vector ``w = E₁ M⁻¹ e₀``. Every mesh then checks that its phases
 give t around the tube loop and 0 along the along loop, and the real ends are cross-checked
-against the real bundles that :func:`experiments.deformation.holonomies` (sign gauges, not
+against the real bundles that :func:`experiments.labelled_spectra.holonomies` (sign gauges, not
 ``loop_exponents``) labels by their ±1 holonomies ``(−1)^{w_j}`` along the reference loops.
 """
 
@@ -29,15 +30,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from descriptors.bundles.holonomy import (
-    loop_exponents,
-    problem_structure,
-)
-from descriptors.bundles.solve import BundleProblem
-from descriptors.topology.generators import all_chis, transition_set
-from experiments.deformation import (
-    holonomies,
-)
+from descriptors.bundles.holonomy import problem_structure
+from descriptors.bundles.problem import BundleProblem
+from descriptors.discretization.generator_phases import loop_exponents
+from descriptors.topology.classes import all_chis, transition_set
+from experiments.labelled_spectra import holonomies
 
 # Tolerance on a loop's holonomy phase (mod 1): the phases are integer combinations of t.
 PHASE_TOL = 1e-9

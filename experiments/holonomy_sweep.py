@@ -9,7 +9,8 @@ spectrum unchanged, so [0, ½] covers the circle. t = 0 is the trivial bundle an
 bundle with holonomy −1 around the tube and +1 along the handle (``hol_tube = −1, hol_along =
 +1`` in the deformation experiment's labels).
 
-The phases of each mesh come from :mod:`experiments.holonomy_phases`.
+The phases of each mesh come from :mod:`experiments.holonomy_phases`; the result and its verdict
+are :mod:`experiments.sweep_result`, the table, JSON and figure :mod:`experiments.figures_sweep`.
 
 Descriptor and SNR
 ------------------
@@ -20,8 +21,7 @@ cross-validation may then prefer the Euclidean one). SNR_t = d_t / spread with t
 noise draws (fold B; (k, metric) chosen per phase by the largest mean SNR on fold A) and over
 remeshings of frame 1. The real end bundles go through the same pipeline with their spectra
 from :func:`descriptors.bundles.solve.solve_bundles` (the real solver), and must agree with the
-sweep's
-t = 0 and ½ entries.
+sweep's t = 0 and ½ entries.
 """
 
 from __future__ import annotations
@@ -39,18 +39,10 @@ from descriptors.bundles.holonomy import (
     holonomy_spectrum,
     real_chi,
 )
-from descriptors.bundles.solve import BundleProblem, prepare, solve_bundles
-from experiments.deformation import (
-    K_GRID,
-    KITTEN,
-    METRICS,
-    Case,
-    _dist,
-    genus_case,
-    kitten_case,
-    thickening_frames,
-    transfer_loop,
-)
+from descriptors.bundles.problem import BundleProblem, prepare
+from descriptors.bundles.solve import solve_bundles
+from descriptors.surfaces.perturbations import add_noise, remesh
+from experiments.figures_sweep import write_outputs
 from experiments.holonomy_phases import (
     PHASE_TOL,
     PhaseMappingError,
@@ -62,6 +54,16 @@ from experiments.holonomy_phases import (
     real_end_chis,
     reference_loops,
     tube_weights,
+)
+from experiments.snr import K_GRID, METRICS, select_and_score
+from experiments.sweep_result import SweepResult, verdict
+from experiments.thickening import (
+    KITTEN,
+    Case,
+    genus_case,
+    kitten_case,
+    thickening_frames,
+    transfer_loop,
 )
 
 log = logging.getLogger(__name__)
@@ -173,121 +175,8 @@ def mesh_spectra(
 
 
 # ---------------------------------------------------------------------------------------------
-# SNR
-# ---------------------------------------------------------------------------------------------
-
-
-def snr_curve(frames: np.ndarray, draws: np.ndarray, kk: int, metric: str) -> np.ndarray:
-    """SNR per frame: distance to frame 1 over the std (ddof 1) of the draws' distances to it.
-
-    Parameters
-    ----------
-    frames : (T, k) array
-    draws : (n, k) array
-        Perturbed copies of frame 1 (n ≥ 2; otherwise NaN).
-    kk : int
-        Leading eigenvalues used.
-    metric : {"euclidean", "log"}
-    """
-    if len(draws) < 2:
-        return np.full(len(frames), np.nan)
-    ref = frames[0, :kk]
-    d = np.array([_dist(f[:kk], ref, metric) for f in frames])
-    spread = float(np.std([_dist(x[:kk], ref, metric) for x in draws], ddof=1))
-    return d / spread if spread > 0 else np.full(len(d), np.inf)
-
-
-def select_and_score(
-    frames: np.ndarray,
-    noise: np.ndarray,
-    remeshes: np.ndarray,
-    kgrid: Sequence[int],
-) -> tuple[dict, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(k, metric) chosen on noise fold A; SNR curves with fold B's and the remeshes' spreads.
-
-    Returns
-    -------
-    selected : dict
-        ``{"k", "metric"}``.
-    snr_noise, snr_remesh : (T,) arrays
-        With the selection.
-    grid_noise, grid_remesh : (len(kgrid), len(METRICS)) arrays
-        Last-frame SNR of every (k, metric) (fold B; remeshes), to see what the selection
-        chose from.
-    """
-    half = len(noise) // 2
-    fold_a, fold_b = noise[:half], noise[half:]
-    pairs = [(kk, m) for kk in kgrid for m in METRICS]
-    best = max(pairs, key=lambda km: float(np.mean(snr_curve(frames, fold_a, *km))))
-    grid_n = np.array([[snr_curve(frames, fold_b, kk, m)[-1] for m in METRICS] for kk in kgrid])
-    grid_r = np.array([[snr_curve(frames, remeshes, kk, m)[-1] for m in METRICS] for kk in kgrid])
-    return (
-        {"k": int(best[0]), "metric": best[1]},
-        snr_curve(frames, fold_b, *best),
-        snr_curve(frames, remeshes, *best),
-        grid_n,
-        grid_r,
-    )
-
-
-# ---------------------------------------------------------------------------------------------
 # The sweep
 # ---------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class SweepResult:
-    """Everything measured on one case (P phases, T frames, descriptors of length k).
-
-    ``*_last`` properties give the SNR at the last frame (the largest thickening), ``*_max``
-    the largest over frames; the two real end bundles are rows 0 (t = 0) and 1 (t = ½) of the
-    ``real_*`` arrays.
-    """
-
-    case: str
-    description: str
-    phases: np.ndarray  # (P,)
-    frames: int
-    k: int
-    k_grid: tuple[int, ...]
-    weights: np.ndarray  # (beta,) int: reference loop j has phase t·w_j
-    real_chis: tuple[str, str]  # frame 1's χ of the t = 0 and t = ½ real bundles
-    eigenvalues: np.ndarray = field(repr=False)  # (P, T, k) λ·A of the frames
-    snr_noise: np.ndarray = field(repr=False)  # (P, T) fold B
-    snr_remesh: np.ndarray = field(repr=False)  # (P, T)
-    selected: tuple[dict, ...] = field(repr=False)  # per phase {"k", "metric"}
-    grid_noise: np.ndarray = field(repr=False)  # (P, len(k_grid), len(METRICS)) last frame
-    grid_remesh: np.ndarray = field(repr=False)
-    real_eigenvalues: np.ndarray = field(repr=False)  # (2, T, k)
-    real_snr_noise: np.ndarray = field(repr=False)  # (2, T)
-    real_snr_remesh: np.ndarray = field(repr=False)  # (2, T)
-    real_selected: tuple[dict, dict] = field(repr=False)
-    end_agreement: float  # max relative gap, sweep ends vs real solver, over all meshes
-    noise_draws: int
-    remeshes_used: int
-    remeshes_total: int
-    seconds: float
-    timing: dict = field(repr=False)
-
-    @property
-    def snr_noise_last(self) -> np.ndarray:
-        return self.snr_noise[:, -1]
-
-    @property
-    def snr_remesh_last(self) -> np.ndarray:
-        return self.snr_remesh[:, -1]
-
-    @property
-    def snr_noise_max(self) -> np.ndarray:
-        return np.nanmax(self.snr_noise, axis=1)
-
-    @property
-    def snr_remesh_max(self) -> np.ndarray:
-        return (
-            np.nanmax(self.snr_remesh, axis=1)
-            if self.remeshes_used >= 2
-            else self.snr_remesh[:, -1]
-        )
 
 
 def _check_phases(phases) -> np.ndarray:
@@ -346,8 +235,6 @@ def run_sweep(
     PhaseMappingError
         On frame 1, any frame or any noise draw (remeshings that fail are left out).
     """
-    from descriptors.surfaces.shapes import add_noise, remesh
-
     phases = _check_phases(phases)
     if n_frames < 2:
         raise ValueError(f"need at least 2 frames, got {n_frames}")
@@ -468,74 +355,6 @@ def run_sweep(
     )
 
 
-def fixed_setting_curve(res: SweepResult, kind: str = "noise", metric: str = "log") -> np.ndarray:
-    """Last-frame SNR per phase at the largest k of the grid and one metric (no selection)."""
-    grid = res.grid_noise if kind == "noise" else res.grid_remesh
-    return grid[:, -1, METRICS.index(metric)]
-
-
-def spread_rel_se(n: int) -> float:
-    """Rough relative standard error of a standard deviation from ``n`` normal draws."""
-    return 1.0 / np.sqrt(2.0 * (n - 1)) if n >= 2 else float("nan")
-
-
-def verdict(res: SweepResult) -> dict:
-    """Whether an intermediate phase (0 < t < ½) beats both real ends, at the last frame.
-
-    Three views per spread (noise fold B, remeshings): with the per-phase selected (k, metric)
-    (the protocol of the deformation experiment); at every fixed (k, metric) of the grid (so
-    a jump of the selection between phases does not count as sensitivity); and the margin
-    against the rough relative standard error ``1/√(2(n − 1))`` of a spread from n draws.
-    """
-    inner = np.flatnonzero((res.phases > PHASE_TOL) & (res.phases < 0.5 - PHASE_TOL))
-    i0 = np.flatnonzero(res.phases < PHASE_TOL)
-    ih = np.flatnonzero(res.phases > 0.5 - PHASE_TOL)
-    n_draws = {
-        "noise": res.noise_draws - res.noise_draws // 2,
-        "remesh": res.remeshes_used,
-    }
-    out: dict = {"spread": {}}
-    for kind, snr, real, grid in (
-        ("noise", res.snr_noise_last, res.real_snr_noise[:, -1], res.grid_noise),
-        ("remesh", res.snr_remesh_last, res.real_snr_remesh[:, -1], res.grid_remesh),
-    ):
-        ends = float(np.nanmax(real)) if np.any(np.isfinite(real)) else float("nan")
-        se = spread_rel_se(n_draws[kind])
-        if inner.size and np.any(np.isfinite(snr[inner])):
-            best = int(inner[np.nanargmax(snr[inner])])
-            doc = {
-                "best_intermediate_phase": float(res.phases[best]),
-                "best_intermediate_snr": float(snr[best]),
-                "best_end_snr": ends,
-                "snr_t0": float(real[0]),
-                "snr_t_half": float(real[1]),
-                "intermediate_beats_both_ends": bool(snr[best] > ends),
-                "ratio_to_best_end": float(snr[best] / ends) if ends > 0 else float("nan"),
-                "spread_rel_se": se,
-                "margin_exceeds_spread_se": bool(snr[best] > ends * (1.0 + se)),
-            }
-        else:
-            doc = {"intermediate_beats_both_ends": None, "best_end_snr": ends}
-        if inner.size and i0.size and ih.size:
-            fixed = {}
-            for a, kk in enumerate(res.k_grid):
-                for b, m in enumerate(METRICS):
-                    col = grid[:, a, b]
-                    j = int(inner[np.nanargmax(col[inner])])
-                    e = max(col[i0[0]], col[ih[0]])
-                    fixed[f"k={kk} {m}"] = {
-                        "best_intermediate_phase": float(res.phases[j]),
-                        "ratio_to_best_end": float(col[j] / e) if e > 0 else float("nan"),
-                        "beats_both_ends": bool(col[j] > e),
-                    }
-            doc["fixed_settings"] = fixed
-            doc["fixed_settings_beating"] = sum(v["beats_both_ends"] for v in fixed.values())
-            doc["fixed_settings_total"] = len(fixed)
-        out["spread"][kind] = doc
-    out["best_phase_noise"] = float(res.phases[int(np.nanargmax(res.snr_noise_last))])
-    return out
-
-
 # ---------------------------------------------------------------------------------------------
 # Entry point
 # ---------------------------------------------------------------------------------------------
@@ -568,8 +387,6 @@ def main(
     dict
         The document written to ``sweep.json``.
     """
-    from experiments.figures_sweep import write_outputs  # it reads SweepResult from here
-
     say = progress or (lambda msg: print(msg, file=sys.stderr, flush=True))
     if quick:
         cfg = dict(k=10, n_noise=6, n_remesh=3)

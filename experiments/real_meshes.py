@@ -4,8 +4,8 @@
 (only the trivial one past ``max_beta``) and writes ``real_meshes.json`` and a PNG of the first
 eigenvalue·area of every bundle; it also breaks the kitten apart the two ways exporters do (a
 triangle soup, and vertices duplicated along a plane like UV seams), welds it back and compares
-the spectra with the original's. :func:`real_meshes_section` turns the JSON into the demo
-report's section.
+the spectra with the original's. :func:`experiments.report.sections.real_meshes_section` turns
+the JSON into the demo report's section.
 """
 
 from __future__ import annotations
@@ -17,7 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
+from descriptors.bundles.problem import load_mesh, prepare
+from descriptors.bundles.solve import bundle_spectra, solve_bundles
+from descriptors.mesh.errors import MeshError
+from descriptors.mesh.weld import weld_vertices
 from experiments.data import MESHES
+from experiments.outputs import write_json
 
 log = logging.getLogger(__name__)
 
@@ -84,8 +89,6 @@ def max_relative_difference(spectra, reference) -> float:
 
 def mesh_row(path: Path, k: int, max_beta: int) -> dict:
     """Spectra summary of one mesh: topology, first eigenvalue·area per bundle, timing."""
-    from descriptors.bundles.solve import load_mesh, prepare, solve_bundles
-
     t0 = time.perf_counter()
     V, F = load_mesh(path)
     problem = prepare(V, F)
@@ -123,10 +126,6 @@ def mesh_row(path: Path, k: int, max_beta: int) -> dict:
 
 def weld_check(path: Path, k: int) -> list[dict]:
     """The mesh broken into a soup and along a seam, welded back, compared with the original."""
-    from descriptors.bundles.solve import bundle_spectra, load_mesh, prepare, solve_bundles
-    from descriptors.mesh.validate import MeshError
-    from descriptors.mesh.weld import weld_vertices
-
     V, F = load_mesh(path)
     reference = bundle_spectra(V, F, k=k)
     rows = []
@@ -214,8 +213,6 @@ def run(
     dict
         The JSON document.
     """
-    from experiments.report import write_json
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -242,64 +239,3 @@ def run(
         {"k": k, "max_beta": max_beta, "folder": str(MESHES), "weld_mesh": weld_mesh},
     )
     return doc
-
-
-def real_meshes_section(root: Path, folder: Path, doc: dict) -> str:
-    """HTML of the real-mesh section of the demo report, sentences from the numbers."""
-    from experiments.report import _esc, _img, _table
-
-    rows = doc["meshes"]
-    k = doc["params"]["k"]
-    total = sum(r["bundles"] for r in rows)
-    capped = [r["mesh"] for r in rows if not r["all_bundles"]]
-    with_nt = [r for r in rows if r["nontrivial_first_min"] is not None]
-    below = sum(r["nontrivial_first_min"] < r["trivial_first"] for r in with_nt)
-    text = (
-        f"<p>{len(rows)} meshes of <code>data/meshes</code> (sources and licences in "
-        f"<code>data/meshes/SOURCES.md</code>), β from {min(r['beta'] for r in rows)} to "
-        f"{max(r['beta'] for r in rows)}: the first {k} eigenvalues of {total} bundles in "
-        f"{sum(r['seconds'] for r in rows):.0f} s, largest relative residual "
-        f"{max(r['max_residual'] for r in rows):.1e}. "
-        + (
-            f"Above β = {doc['params']['max_beta']} only the trivial bundle was solved "
-            f"({_esc(', '.join(capped))}). "
-            if capped
-            else ""
-        )
-        + f"On {below} of the {len(with_nt)} meshes with nontrivial bundles, some nontrivial "
-        "bundle's first eigenvalue lies below the trivial bundle's first nonzero one (a section "
-        "that changes sign once around a thin handle costs little energy).</p>"
-    )
-    shown = [
-        {
-            "mesh": r["mesh"],
-            "vertices": r["vertices"],
-            "genus": r["genus"],
-            "boundary loops": r["boundary_loops"],
-            "β": r["beta"],
-            "bundles solved": r["bundles"],
-            "trivial λ₁·A": r["trivial_first"],
-            "min nontrivial λ₀·A": r["nontrivial_first_min"],
-            "max nontrivial λ₀·A": r["nontrivial_first_max"],
-            "seconds": f"{r['seconds']:.1f}",
-        }
-        for r in rows
-    ]
-    table = _table(shown, list(shown[0]))
-    welds = doc["weld"]
-    wtext = "".join(
-        f"<p>Welding, {_esc(w['kind'])} of {_esc(w['mesh'])}: {w['vertices_before']} vertices, "
-        + (
-            "refused without <code>--weld</code> ("
-            + _esc(w["refusal_without_weld"].split(",")[0].split(";")[0])
-            + "); "
-            if w["refusal_without_weld"]
-            else "accepted without welding; "
-        )
-        + f"welding merged {w['merged']} vertices ({w['collapsed']} collapsed faces), leaving "
-        f"{w['vertices_after']}, β = {w['beta']} (original {w['beta_original']}); the largest "
-        f"relative eigenvalue difference to the original's spectra is "
-        f"{w['max_relative_difference']:.1e}.</p>"
-        for w in welds
-    )
-    return text + table + _img(root, folder / doc["files"]["png"], "real meshes") + wtext

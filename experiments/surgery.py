@@ -4,7 +4,7 @@
 (genus − 1, β − 2); :func:`open_tunnel` removes two disks and joins them with a tube arching
 over the surface (genus + 1, β + 2). :func:`experiments.transforms.topology` picks one by the
 genus; the helpers they share with the other transformations live in
-:mod:`experiments.transforms`.
+:mod:`experiments.mesh_edits`.
 """
 
 from __future__ import annotations
@@ -13,22 +13,22 @@ import igl
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
-from descriptors.mesh.validate import edge_graph
-from experiments.transforms import (
+from descriptors.mesh.measure import edge_graph
+from experiments.mesh_edits import (
     ATTEMPTS,
     TransformError,
-    _arrays,
-    _boundary_edges,
-    _check_strength,
-    _compact,
-    _disk_faces,
-    _facts,
-    _hole_radius,
-    _hop_graph,
-    _normals,
+    boundary_edges,
     boundary_loops,
+    check_strength,
+    compact,
+    disk_faces,
+    hole_radius,
+    hop_graph,
     mean_edge_length,
+    mesh_arrays,
     oriented,
+    valid_problem,
+    vertex_normals,
 )
 
 
@@ -107,10 +107,10 @@ def close_handle(
     TransformError
         Genus 0, or no loop gives a valid result.
     """
-    s = _check_strength(strength)
-    V, F = _arrays(V, F)
+    s = check_strength(strength)
+    V, F = mesh_arrays(V, F)
     F = oriented(F)
-    problem = _facts(V, F)
+    problem = valid_problem(V, F)
     info = problem.info
     if not info.genus:
         raise TransformError("close_handle needs an orientable surface of genus >= 1")
@@ -120,7 +120,7 @@ def close_handle(
         Vc, Fc = V, F
         for lp in boundary_loops(F):
             Vc, Fc = _cap(Vc, Fc, lp)
-        problem = _facts(Vc, Fc)
+        problem = valid_problem(Vc, Fc)
     cycles = []
     for g in problem.generators.generators:
         if g.kind != "loop":
@@ -130,20 +130,20 @@ def close_handle(
             length = np.linalg.norm(V[cyc] - V[np.roll(cyc, -1)], axis=1).sum()
             cycles.append((length, cyc))
     cycles.sort(key=lambda x: x[0])
-    H = _hop_graph(F, len(V))
+    H = hop_graph(F, len(V))
     tries = [(width, cyc) for width in range(s, 0, -1) for _, cyc in cycles]
     for width, cyc in tries:
         hops = dijkstra(H, indices=cyc, limit=width - 0.5, min_only=True, unweighted=True)
         band = np.isfinite(hops)
         keep = ~band[F].any(axis=1)
-        W, G = _compact(V, F[keep])
+        W, G = compact(V, F[keep])
         loops = _new_loops(F, keep, boundary_loops(G))
         if len(loops) != 2:
             continue
         for lp in loops:
             W, G = _cap(W, G, lp)
         try:
-            out = _facts(W, G).info
+            out = valid_problem(W, G).info
         except TransformError:
             continue
         if out.genus == info.genus - 1 and out.boundary_loops == info.boundary_loops:
@@ -154,7 +154,7 @@ def close_handle(
 def _new_loops(F, keep, loops) -> list[np.ndarray]:
     """The loops of the compacted mesh that did not exist before the faces were removed."""
     used = np.unique(F[keep])
-    old_border = set(np.unique(_boundary_edges(F)).tolist())
+    old_border = set(np.unique(boundary_edges(F)).tolist())
     return [lp for lp in loops if not set(used[lp].tolist()) <= old_border]
 
 
@@ -216,20 +216,20 @@ def open_tunnel(
     TransformError
         No valid tunnel in :data:`ATTEMPTS` draws.
     """
-    s = _check_strength(strength)
-    V, F = _arrays(V, F)
+    s = check_strength(strength)
+    V, F = mesh_arrays(V, F)
     F = oriented(F)
-    info = _facts(V, F).info
+    info = valid_problem(V, F).info
     if info.genus is None:
         raise TransformError("open_tunnel needs an orientable surface")
     G = edge_graph(V, F)
-    r = _hole_radius(V, F)
+    r = hole_radius(V, F)
     h = mean_edge_length(V, F)
     area = float(igl.doublearea(V, F).sum() / 2)
     # the disks at least a radius apart on small meshes, where the radius is 1.5 h
     target = max((0.15 + 0.05 * s) * np.sqrt(area), 3 * r + s * h)
-    N = _normals(V, F)
-    border = np.unique(_boundary_edges(F))
+    N = vertex_normals(V, F)
+    border = np.unique(boundary_edges(F))
     for _ in range(ATTEMPTS):
         p = int(rng.integers(len(V)))
         dp = dijkstra(G, indices=p)
@@ -238,12 +238,12 @@ def open_tunnel(
             continue
         if len(border) and _near(G, np.array([p, q]), border, 2 * r):
             continue
-        fa, _ = _disk_faces(V, F, G, p, r)
-        fb, _ = _disk_faces(V, F, G, q, r)
+        fa, _ = disk_faces(V, F, G, p, r)
+        fb, _ = disk_faces(V, F, G, q, r)
         if np.intersect1d(fa, fb).size:
             continue
         keep = np.setdiff1d(np.arange(len(F)), np.concatenate([fa, fb]))
-        W, H = _compact(V, F[keep])
+        W, H = compact(V, F[keep])
         new = _new_loops(F, keep, boundary_loops(H))
         if len(new) != 2:
             continue
@@ -252,7 +252,7 @@ def open_tunnel(
         A_loop, B_loop = (new[0], new[1]) if da[0] <= da[1] else (new[1], new[0])
         try:
             W2, H2 = _tube(W, H, A_loop, B_loop, V[p], V[q], N[p] + N[q], r, h)
-            out = _facts(W2, H2).info
+            out = valid_problem(W2, H2).info
         except (TransformError, np.linalg.LinAlgError):
             continue
         if out.genus == info.genus + 1 and out.boundary_loops == info.boundary_loops:

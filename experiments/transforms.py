@@ -3,7 +3,7 @@
 Every transformation is a function ``f(V, F, strength, rng) -> (V, F)``: plain arrays in and
 out, ``strength`` an integer in ``1..5`` (larger is stronger), ``rng`` a
 ``numpy.random.Generator`` that makes the result reproducible. The output is a valid manifold
-mesh (one component, no unreferenced vertices) that :func:`descriptors.bundles.solve.prepare`
+mesh (one component, no unreferenced vertices) that :func:`descriptors.bundles.problem.prepare`
 accepts; a transformation that cannot produce one raises :class:`TransformError`.
 
 Transformations (:data:`TRANSFORMS`)
@@ -14,11 +14,11 @@ Transformations (:data:`TRANSFORMS`)
     one's centroid by ``12° × strength``, and ARAP moves the rest.
 ``remesh``
     Midpoint subdivision, a tangential jitter and edge-collapse decimation
-    (:func:`descriptors.surfaces.shapes.remesh`) to ``REMESH_FRACTIONS[strength - 1]`` of the face
-    count: strength 1 keeps the count with new connectivity, 5 keeps 30 % of the faces.
+    (:func:`descriptors.surfaces.perturbations.remesh`) to ``REMESH_FRACTIONS[strength - 1]`` of
+    the face count: strength 1 keeps the count with new connectivity, 5 keeps 30 % of the faces.
 ``noise``
     Gaussian displacement along the vertex normals, σ = ``0.1 × strength`` mean edge lengths
-    (:func:`descriptors.surfaces.shapes.add_noise`).
+    (:func:`descriptors.surfaces.perturbations.add_noise`).
 ``shot_noise``
     ``0.4 % × strength`` of the vertices (at least one) pushed out along their normal by
     ``SHOT_AMPLITUDE`` = 4 mean edge lengths.
@@ -49,10 +49,27 @@ from collections.abc import Callable
 
 import igl
 import numpy as np
-import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
-from descriptors.mesh.validate import edge_graph
+from descriptors.mesh.measure import edge_graph
+from descriptors.surfaces.perturbations import add_noise
+from descriptors.surfaces.perturbations import remesh as subdivide_and_decimate
+from experiments.mesh_edits import (
+    ATTEMPTS,
+    STRENGTHS,
+    TransformError,
+    boundary_edges,
+    check_strength,
+    compact,
+    disk_faces,
+    hole_radius,
+    mean_edge_length,
+    mesh_arrays,
+    oriented,
+    valid_problem,
+    vertex_normals,
+)
+from experiments.surgery import close_handle, open_tunnel
 
 TRANSFORMS = (
     "isometry",
@@ -64,7 +81,6 @@ TRANSFORMS = (
     "holes",
     "topology",
 )
-STRENGTHS = (1, 2, 3, 4, 5)
 
 BEND_DEGREES = 12.0
 HANDLE_FRACTION = 0.04
@@ -75,91 +91,11 @@ SHOT_AMPLITUDE = 4.0
 SCALE_FACTORS = tuple(2.0 ** (s / 2 if s % 2 else -s / 2) for s in STRENGTHS)
 LOCAL_RADIUS = 0.25
 LOCAL_GAIN = 0.15
-HOLE_RADIUS = 0.05
-ATTEMPTS = 40
-
-
-class TransformError(ValueError):
-    """A transformation that could not produce a valid mesh of the requested kind."""
 
 
 # ---------------------------------------------------------------------------------------------
 # Helpers
 # ---------------------------------------------------------------------------------------------
-
-
-def _check_strength(strength: int) -> int:
-    s = int(strength)
-    if s not in STRENGTHS:
-        raise ValueError(f"strength must be one of {STRENGTHS}, got {strength}")
-    return s
-
-
-def _arrays(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    return np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(F, dtype=np.int64)
-
-
-def oriented(F: np.ndarray) -> np.ndarray:
-    """Faces flipped to a consistent orientation (libigl ``bfs_orient``; orientable input)."""
-    return np.ascontiguousarray(igl.bfs_orient(np.ascontiguousarray(F, dtype=np.int64))[0])
-
-
-def mean_edge_length(V: np.ndarray, F: np.ndarray) -> float:
-    """Mean edge length (each interior edge counted twice, as libigl does)."""
-    return float(igl.edge_lengths(*_arrays(V, F)).mean())
-
-
-def _compact(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Drop unreferenced vertices and renumber."""
-    used = np.unique(F)
-    remap = np.full(len(V), -1, dtype=np.int64)
-    remap[used] = np.arange(len(used))
-    return np.ascontiguousarray(V[used], dtype=np.float64), remap[F]
-
-
-def _hop_graph(F: np.ndarray, n: int) -> sp.csr_matrix:
-    e = np.vstack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
-    G = sp.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n))
-    return ((G + G.T) > 0).astype(float).tocsr()
-
-
-def _boundary_edges(F: np.ndarray) -> np.ndarray:
-    """Directed boundary half-edges ``(a, b)`` as they run in their face."""
-    he = np.vstack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
-    key = np.sort(he, axis=1)
-    _, inv, cnt = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-    return he[cnt[inv.ravel()] == 1]
-
-
-def boundary_loops(F: np.ndarray) -> list[np.ndarray]:
-    """Boundary loops as vertex sequences in the direction of their faces' half-edges."""
-    he = _boundary_edges(np.asarray(F, dtype=np.int64))
-    nxt = dict(zip(he[:, 0].tolist(), he[:, 1].tolist(), strict=True))
-    loops, seen = [], set()
-    for start in he[:, 0].tolist():
-        if start in seen:
-            continue
-        loop, v = [], start
-        while v not in seen:
-            seen.add(v)
-            loop.append(v)
-            v = nxt[v]
-        loops.append(np.asarray(loop, dtype=np.int64))
-    return loops
-
-
-def _facts(V: np.ndarray, F: np.ndarray):
-    """``MeshInfo`` and generators of a mesh that must pass validation."""
-    from descriptors.bundles.solve import prepare
-
-    try:
-        return prepare(V, F)
-    except Exception as exc:  # MeshError, TopologyError: this attempt produced a bad mesh
-        raise TransformError(f"invalid mesh: {exc}") from exc
-
-
-def _normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
-    return np.asarray(igl.per_vertex_normals(*_arrays(V, F)), dtype=np.float64)
 
 
 def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
@@ -193,8 +129,8 @@ def isometry(
     V2, F2 : arrays
         Bent positions, the same faces.
     """
-    s = _check_strength(strength)
-    V, F = _arrays(V, F)
+    s = check_strength(strength)
+    V, F = mesh_arrays(V, F)
     c = V.mean(axis=0)
     _, _, vt = np.linalg.svd(V - c, full_matrices=False)
     a, bend_axis = vt[0], vt[1] if rng.random() < 0.5 else -vt[1]
@@ -240,10 +176,8 @@ def remesh(
     V2, F2 : arrays
         A new triangulation of the same surface (same Euler characteristic).
     """
-    from descriptors.surfaces.shapes import remesh as subdivide_and_decimate
-
-    s = _check_strength(strength)
-    V, F = _arrays(V, F)
+    s = check_strength(strength)
+    V, F = mesh_arrays(V, F)
     target = max(int(round(REMESH_FRACTIONS[s - 1] * len(F))), 20)
     try:
         return subdivide_and_decimate(V, F, seed=int(rng.integers(2**31)), target_faces=target)
@@ -267,10 +201,8 @@ def noise(
     -------
     V2, F2 : arrays
     """
-    from descriptors.surfaces.shapes import add_noise
-
-    s = _check_strength(strength)
-    V, F = _arrays(V, F)
+    s = check_strength(strength)
+    V, F = mesh_arrays(V, F)
     return add_noise(V, F, NOISE_SIGMA * s, seed=int(rng.integers(2**31))), F.copy()
 
 
@@ -291,12 +223,12 @@ def shot_noise(
     V2, F2 : arrays
         Each chosen vertex moved by ``SHOT_AMPLITUDE`` mean edge lengths.
     """
-    s = _check_strength(strength)
-    V, F = _arrays(V, F)
+    s = check_strength(strength)
+    V, F = mesh_arrays(V, F)
     count = max(1, int(round(SHOT_FRACTION * s * len(V))))
     idx = rng.choice(len(V), size=count, replace=False)
     out = V.copy()
-    out[idx] += SHOT_AMPLITUDE * mean_edge_length(V, F) * _normals(V, F)[idx]
+    out[idx] += SHOT_AMPLITUDE * mean_edge_length(V, F) * vertex_normals(V, F)[idx]
     return out, F.copy()
 
 
@@ -317,8 +249,8 @@ def scale(
     -------
     V2, F2 : arrays
     """
-    s = _check_strength(strength)
-    V, F = _arrays(V, F)
+    s = check_strength(strength)
+    V, F = mesh_arrays(V, F)
     return V * SCALE_FACTORS[s - 1], F.copy()
 
 
@@ -342,8 +274,8 @@ def local_scale(
     -------
     V2, F2 : arrays
     """
-    s = _check_strength(strength)
-    V, F = _arrays(V, F)
+    s = check_strength(strength)
+    V, F = mesh_arrays(V, F)
     r = LOCAL_RADIUS * float(np.linalg.norm(np.ptp(V, axis=0)))
     center = int(rng.integers(len(V)))
     d = dijkstra(edge_graph(V, F), indices=center, limit=r)
@@ -357,18 +289,6 @@ def local_scale(
 # ---------------------------------------------------------------------------------------------
 # Holes (the topology changes are in experiments.surgery)
 # ---------------------------------------------------------------------------------------------
-
-
-def _disk_faces(V, F, G, center: int, radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """Faces touching the vertices within graph distance ``radius`` of ``center``."""
-    d = dijkstra(G, indices=center, limit=radius * 1.0001)
-    inside = np.isfinite(d)
-    return np.flatnonzero(inside[F].any(axis=1)), np.flatnonzero(inside)
-
-
-def _hole_radius(V, F) -> float:
-    area = float(igl.doublearea(V, F).sum() / 2)
-    return max(HOLE_RADIUS * np.sqrt(area), 1.5 * mean_edge_length(V, F))
 
 
 def holes(
@@ -395,13 +315,13 @@ def holes(
     TransformError
         No valid set of centres in :data:`ATTEMPTS` draws.
     """
-    s = _check_strength(strength)
-    V, F = _arrays(V, F)
+    s = check_strength(strength)
+    V, F = mesh_arrays(V, F)
     F = oriented(F)
-    before = _facts(V, F).info
+    before = valid_problem(V, F).info
     G = edge_graph(V, F)
-    r = _hole_radius(V, F)
-    border = np.unique(_boundary_edges(F))
+    r = hole_radius(V, F)
+    border = np.unique(boundary_edges(F))
     for _ in range(ATTEMPTS):
         centers = rng.choice(len(V), size=s, replace=False)
         # apart from each other and from the boundary: 3 radii from every other disk centre
@@ -410,11 +330,11 @@ def holes(
             continue
         if len(border) and np.isfinite(dc[:, border]).any():
             continue
-        remove = np.concatenate([_disk_faces(V, F, G, int(c), r)[0] for c in centers])
+        remove = np.concatenate([disk_faces(V, F, G, int(c), r)[0] for c in centers])
         keep = np.setdiff1d(np.arange(len(F)), remove)
-        W, H = _compact(V, F[keep])
+        W, H = compact(V, F[keep])
         try:
-            info = _facts(W, H).info
+            info = valid_problem(W, H).info
         except TransformError:
             continue
         if info.boundary_loops == before.boundary_loops + s and info.genus == before.genus:
@@ -439,9 +359,7 @@ def topology(
     V2, F2 : arrays
         β changed by ∓2.
     """
-    from experiments.surgery import close_handle, open_tunnel
-
-    info = _facts(*_arrays(V, F)).info
+    info = valid_problem(*mesh_arrays(V, F)).info
     if info.genus:
         return close_handle(V, F, strength, rng)
     return open_tunnel(V, F, strength, rng)

@@ -112,7 +112,7 @@ class Evaluation:
     per_query: pd.DataFrame = field(repr=False)
 
     def as_dict(self, index: str, descriptor: dict) -> dict:
-        """The JSON document of ``bundledna evaluate`` (DESIGN.md §6)."""
+        """The JSON document of ``bundledna evaluate`` (stdout, or the file ``--json`` names)."""
         return {
             "index": index,
             "descriptor": descriptor,

@@ -15,13 +15,13 @@ a record); :func:`build_index` runs it over a dataset serially, in local process
 - a file listed in the dataset that does not exist (or cannot be read) is a failure row, like a
   file that cannot be parsed; it is retried on every run (it has no content hash);
 - with ``jobs > 1``, a worker process that dies (killed, segfault, out of memory) does not stop
-  the run: joblib/loky then loses every task in flight, so each worker marks the task it is
-  running in a small file; after the crash the marked tasks are rerun one by one, each in a
-  fresh single-worker pool, and the one whose worker dies again is recorded as a failure
-  (``worker died while computing this shape ...``); the others go back to a fresh pool. On a
-  Dask cluster the scheduler retries a task whose worker died and then reports it
-  (``KilledWorker``), which is recorded the same way. A serial run (``jobs=1``) computes in the
-  indexing process itself: a crash there ends the run, and the next run resumes.
+  the run (:func:`retrieval.parallel.process_map`): joblib/loky then loses every task in flight,
+  so each worker marks the task it is running in a small file; after the crash the marked tasks
+  are rerun one by one, each in a fresh single-worker pool, and the one whose worker dies again
+  is recorded as a failure (``worker died while computing this shape ...``); the others go back
+  to a fresh pool. On a Dask cluster the scheduler retries a task whose worker died and then
+  reports it (``KilledWorker``), which is recorded the same way. A serial run (``jobs=1``)
+  computes in the indexing process itself: a crash there ends the run, and the next run resumes.
 """
 
 from __future__ import annotations
@@ -29,8 +29,6 @@ from __future__ import annotations
 import logging
 import os
 import re
-import shutil
-import tempfile
 import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
@@ -39,7 +37,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from descriptors.bundles.problem import prepare
+from descriptors.bundles.solve import solve_bundles
+from descriptors.mesh.readers import read_mesh
+from descriptors.mesh.weld import weld_vertices
+from descriptors.signatures.lowest_bundles import lowest_bundles, lowest_descriptor
+from descriptors.signatures.shape_dna import required_k, shape_dna
+
 from .dataset import load_dataset
+from .parallel import process_map
 from .store import IndexParams, IndexStore, IndexStoreError, empty_table, remove_stale_temporaries
 
 log = logging.getLogger(__name__)
@@ -119,17 +125,11 @@ def compute_shape(key: str, path: str, params: dict) -> dict:
     """
     from threadpoolctl import threadpool_limits
 
-    from descriptors.bundles.solve import prepare, solve_bundles
-    from descriptors.mesh.readers import read_mesh
-    from descriptors.mesh.weld import weld_vertices
-    from descriptors.signatures.lowest_bundles import lowest_bundles, lowest_descriptor
-    from descriptors.signatures.shape_dna import required_k, shape_dna
-
     p = IndexParams.from_dict(params)
     t0 = time.perf_counter()
     try:
         # one BLAS thread per worker: with several processes on few cores, more threads only
-        # oversubscribe them (FACTS.md: ARPACK 3-10x slower)
+        # oversubscribe them (ARPACK ran 3-10x slower with 2 OpenBLAS threads on 2 busy cores)
         with threadpool_limits(1):
             V, F = read_mesh(path)
             welded = None
@@ -221,32 +221,8 @@ def compute_shape(key: str, path: str, params: dict) -> dict:
 Compute = Callable[[str, str, dict], dict]
 
 
-def _serial(tasks: list[tuple[str, str]], params: dict, compute: Compute) -> Iterator[dict]:
-    for key, path in tasks:
-        yield compute(key, path, params)
-
-
-def _tracked(compute: Compute, key: str, path: str, params: dict, marks: str) -> dict:
-    """Run ``compute`` in a worker, marking the task as in flight in ``marks/<pid>``."""
-    mark = Path(marks) / str(os.getpid())
-    mark.write_text(key, encoding="utf-8")
-    res = compute(key, path, params)
-    mark.unlink(missing_ok=True)
-    return res
-
-
-def _in_flight(marks: Path) -> list[str]:
-    keys = []
-    for mark in sorted(marks.iterdir()):
-        try:
-            keys.append(mark.read_text(encoding="utf-8"))
-        except OSError:
-            pass
-    return keys
-
-
-def _worker_death(exc: BaseException) -> str:
-    codes = re.search(r"exit codes? of the workers? (?:are|is) \{([^}]*)\}", str(exc))
+def _worker_death(detail: str) -> str:
+    codes = re.search(r"exit codes? of the workers? (?:are|is) \{([^}]*)\}", detail)
     how = f" (exit {codes.group(1)})" if codes else ""
     return (
         f"WorkerDied: worker died while computing this shape{how}: killed, crashed "
@@ -254,73 +230,17 @@ def _worker_death(exc: BaseException) -> str:
     )
 
 
-def _isolated(compute: Compute, tasks: list[tuple[str, str]], params: dict) -> list[dict]:
-    """Each task in its own fresh single-worker loky pool, so a worker death names its task."""
-    from joblib.externals.loky.process_executor import ProcessPoolExecutor, TerminatedWorkerError
-
-    env = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-    pools = [ProcessPoolExecutor(max_workers=1, env=env) for _ in tasks]
-    try:
-        futures = [
-            ex.submit(compute, key, path, params)
-            for ex, (key, path) in zip(pools, tasks, strict=True)
-        ]
-        out = []
-        for fut, (key, _) in zip(futures, tasks, strict=True):
-            try:
-                out.append(fut.result())
-            except TerminatedWorkerError as exc:
-                out.append({"key": key, "ok": False, "error": _worker_death(exc)})
-        return out
-    finally:
-        for ex in pools:
-            ex.shutdown(wait=True, kill_workers=True)
-
-
-def _joblib(
+def _local(
     tasks: list[tuple[str, str]], params: dict, jobs: int, compute: Compute
 ) -> Iterator[dict]:
-    from joblib import Parallel, delayed, parallel_config
-    from joblib.externals.loky.process_executor import TerminatedWorkerError
+    """The shapes in this process (``jobs=1``) or in local worker processes."""
 
-    remaining = dict(tasks)
-    blind = 0  # consecutive worker deaths with no task in flight
-    while remaining:
-        marks = Path(tempfile.mkdtemp(prefix="bundledna-inflight-"))
-        suspects: list[str] = []
-        try:
-            # inner_max_num_threads sets OPENBLAS/OMP/MKL_NUM_THREADS=1 in each loky worker
-            with parallel_config(backend="loky", inner_max_num_threads=1):
-                run = Parallel(n_jobs=jobs, return_as="generator_unordered")
-                for res in run(
-                    delayed(_tracked)(compute, k, p, params, str(marks))
-                    for k, p in list(remaining.items())
-                ):
-                    remaining.pop(res["key"], None)
-                    yield res
-            return
-        except TerminatedWorkerError as exc:
-            # loky lost every task in flight; the marks say which tasks were running
-            suspects = [k for k in _in_flight(marks) if k in remaining]
-            log.warning(
-                "a worker process died (%s); %d task(s) were in flight, %d left",
-                " ".join(str(exc).split())[:120],
-                len(suspects),
-                len(remaining),
-            )
-            if not suspects:
-                blind += 1
-                if blind >= 3:
-                    raise RuntimeError(
-                        "worker processes keep dying outside any shape computation: "
-                        f"{' '.join(str(exc).split())[:200]}"
-                    ) from None
-        finally:
-            shutil.rmtree(marks, ignore_errors=True)
-        if suspects:
-            blind = 0
-        # at most `jobs` suspects (one mark per worker): rerun them side by side, one per pool
-        yield from _isolated(compute, [(k, remaining.pop(k)) for k in suspects], params)
+    def died(key: str, detail: str) -> dict:
+        return {"key": key, "ok": False, "error": _worker_death(detail)}
+
+    work = [(key, (key, path, params)) for key, path in tasks]
+    for _, res in process_map(compute, work, jobs, on_death=died):
+        yield res
 
 
 def _dask(
@@ -341,7 +261,7 @@ def _dask(
                 except Exception as exc:  # KilledWorker: its workers kept dying on this task
                     name = type(exc).__name__
                     if name == "KilledWorker":
-                        error = _worker_death(exc)
+                        error = _worker_death(str(exc))
                     else:
                         error = f"{name}: {' '.join(str(exc).split())}"
                     res = {"key": key_of[fut.key], "ok": False, "error": error}
@@ -361,8 +281,8 @@ def _results(tasks, params: dict, jobs: int, scheduler, compute: Compute) -> Ite
     if scheduler is not None:
         return _dask(tasks, {**params, "bundle_workers": 1}, scheduler, compute)
     if jobs != 1:
-        return _joblib(tasks, {**params, "bundle_workers": 1}, jobs, compute)
-    return _serial(tasks, {**params, "bundle_workers": None}, compute)
+        return _local(tasks, {**params, "bundle_workers": 1}, jobs, compute)
+    return _local(tasks, {**params, "bundle_workers": None}, 1, compute)
 
 
 def _sync_with_dataset(ds, shapes, spectra, failures, retry_failed):

@@ -39,8 +39,10 @@ import numpy as np
 import pandas as pd
 from sklearn.neighbors import NearestNeighbors
 
+from descriptors.mesh.weld import weld_tolerance
 from descriptors.signatures.shape_dna import METRICS, transform
 
+from .indexing import compute_shape
 from .store import IndexParams, IndexStore, IndexStoreError
 
 log = logging.getLogger(__name__)
@@ -308,10 +310,6 @@ class ShapeIndex:
         were not welded: welding changes the vertex list, not the surface, so the descriptor
         stays comparable. ``None`` keeps the index's own setting.
         """
-        from descriptors.mesh.weld import weld_tolerance
-
-        from .indexing import compute_shape
-
         if self.params_ is None:
             raise QueryError("descriptor_of needs an index loaded from a folder")
         params = self.params_

@@ -43,6 +43,10 @@ import pyarrow.parquet as pq
 
 from descriptors.common.files import atomic_write, temporary_pattern
 from descriptors.common.provenance import package_versions
+from descriptors.mesh.weld import weld_tolerance
+from descriptors.provenance import provenance
+from descriptors.signatures.shape_dna import NORMALIZATIONS
+from descriptors.topology.generators import GENERATOR_METHODS
 
 SCHEMA_VERSION = 1
 DESCRIPTORS = ("trivial", "multi")
@@ -140,8 +144,6 @@ class IndexParams:
     def __post_init__(self):
         self._check_types()
         if self.weld is not None:
-            from descriptors.mesh.weld import weld_tolerance
-
             weld_tolerance(self.weld)  # a negative or non-finite value is a ValueError
         if self.descriptor not in DESCRIPTORS:
             raise ValueError(
@@ -155,9 +157,6 @@ class IndexParams:
             raise ValueError(f"max_beta must be >= 0, got {self.max_beta}")
         if self.lowest < 0:
             raise ValueError(f"lowest must be >= 0, got {self.lowest}")
-        from descriptors.signatures.shape_dna import NORMALIZATIONS
-        from descriptors.topology.generators import GENERATOR_METHODS
-
         if self.normalization not in NORMALIZATIONS:
             raise ValueError(
                 f"unknown normalization {self.normalization!r}; choose from "
@@ -335,6 +334,7 @@ class IndexStore:
             "dataset": dataset,
             "counts": counts,
             "versions": package_versions(),
+            "provenance": provenance(),
             "created": created or now,
             "updated": now,
         }

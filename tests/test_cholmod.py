@@ -7,9 +7,17 @@ import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from descriptors.bundles.solve import default_shift, prepare, solve_bundles
-from descriptors.linalg import cholmod, eigen
-from descriptors.surfaces.shapes import torus_of_revolution
+from descriptors.bundles.problem import prepare
+from descriptors.bundles.solve import default_shift, solve_bundles
+from descriptors.linalg import (
+    cholespy_solver,
+    cholmod,
+    cholmod_library,
+    eigen,
+    factorization,
+    metis,
+)
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 
 
 @pytest.fixture(scope="module")
@@ -19,16 +27,17 @@ def problem():
 
 
 def shifted(problem, chi="00"):
-    from descriptors.topology.generators import transition_set
+    from descriptors.topology.classes import transition_set
 
     A, B = problem.discretization.matrices(transition_set(problem.generators, chi))
     return (A - default_shift(problem) * B).tocsc()
 
 
 def test_the_library_loads_and_its_layout_is_checked():
-    lib = cholmod.load()
+    lib = cholmod_library.load()
     assert lib is not None
-    assert cholmod._layout_ok(lib)
+    assert cholmod_library.layout_ok(lib)
+    assert cholmod_library.probe() == (lib, None)
 
 
 def test_factor_solves_blocks_and_vectors(problem):
@@ -47,16 +56,16 @@ def test_factor_solves_blocks_and_vectors(problem):
 
 
 def test_one_analysis_serves_every_matrix_with_its_pattern(problem):
-    analyses = cholmod.Analyses()
+    analyses = factorization.Analyses()
     C0, C1 = shifted(problem, "00"), shifted(problem, "11")
-    a0 = analyses.of(C0)
-    assert analyses.of(C1) is a0 and len(analyses) == 1
+    a0 = analyses.of(cholmod.Lower(C0), cholmod.Analysis)
+    assert analyses.of(cholmod.Lower(C1), cholmod.Analysis) is a0 and len(analyses) == 1
     f_shared, f_own = cholmod.Factor(C1, a0), cholmod.Factor(C1)
     R = np.random.default_rng(1).standard_normal((C1.shape[0], 3))
     assert np.abs(f_shared.solve(R) - f_own.solve(R)).max() < 1e-12 * np.abs(f_own.solve(R)).max()
     # another pattern gets its own analysis
     C2 = C0 + sp.diags(np.ones(C0.shape[0] - 5), 5) + sp.diags(np.ones(C0.shape[0] - 5), -5)
-    assert analyses.of(C2) is not a0 and len(analyses) == 2
+    assert analyses.of(cholmod.Lower(C2), cholmod.Analysis) is not a0 and len(analyses) == 2
 
 
 def test_indefinite_matrix_is_refused_and_eigensolve_falls_back_to_superlu(problem):
@@ -83,9 +92,17 @@ def test_bundles_share_one_analysis_per_process(problem, monkeypatch):
 
 def test_without_the_c_interface_cholespy_gives_the_same_spectra(problem, monkeypatch):
     ref = solve_bundles(problem, 12, "all", workers=1)
-    monkeypatch.setattr(cholmod, "_LIB", [None])
-    assert cholmod.load() is None
+    used = []
+    real = cholespy_solver.factor
+
+    def counting(C, analyses=None):
+        used.append(C.shape)
+        return real(C, analyses)
+
+    monkeypatch.setattr(cholespy_solver, "factor", counting)
+    monkeypatch.setattr(factorization, "cholmod_backend", lambda: cholespy_solver)
     other = solve_bundles(problem, 12, "all", workers=1)
+    assert len(used) == 4
     for a, b in zip(ref.bundles, other.bundles, strict=True):
         assert np.abs(a.eigenvalues - b.eigenvalues).max() < 1e-10 * a.eigenvalues.max()
         assert b.solver.factorization == "cholmod"
@@ -94,13 +111,13 @@ def test_without_the_c_interface_cholespy_gives_the_same_spectra(problem, monkey
 def test_metis_called_directly_orders_like_cholmods_own_metis(problem, monkeypatch):
     C = shifted(problem, "01")
     low = cholmod.Lower(C)
-    order = cholmod.metis_order(low)
+    order = metis.metis_order(low.n, low.indptr, low.indices, cholmod_library.load())
     assert order is not None and np.array_equal(np.sort(order), np.arange(C.shape[0]))
     # with METIS' default ten refinement iterations, the graph handed over is the one
     # CHOLMOD's own METIS interface builds: the same fill
-    monkeypatch.setattr(cholmod, "_METIS_ITERATIONS", 10)
+    monkeypatch.setattr(metis, "_ITERATIONS", 10)
     direct = cholmod.Analysis(low)
-    monkeypatch.setattr(cholmod, "metis_order", lambda low, lib=None: None)
+    monkeypatch.setattr(cholmod, "metis_order", lambda n, indptr, rows, lib: None)
     own = cholmod.Analysis(low)
     assert direct.lnz == own.lnz
     monkeypatch.undo()
@@ -113,9 +130,11 @@ def test_metis_called_directly_orders_like_cholmods_own_metis(problem, monkeypat
 
 
 def test_a_metis_without_64_bit_indices_is_not_called(monkeypatch):
-    lib = cholmod.load()
-    monkeypatch.setattr(lib, "metis_ok", False)
-    assert cholmod.metis_order(cholmod.Lower(sp.identity(10, format="csc"))) is None
+    lib = cholmod_library.load()
+    assert metis.takes_64_bit_indices(lib)
+    monkeypatch.setattr(metis, "takes_64_bit_indices", lambda lib: False)
+    low = cholmod.Lower(sp.identity(10, format="csc"))
+    assert metis.metis_order(low.n, low.indptr, low.indices, lib) is None
 
 
 _BLAS_CHECK = """
@@ -123,6 +142,8 @@ import sys
 import numpy as np, scipy.sparse as sp
 {first}
 from descriptors.linalg import cholmod
+from descriptors.linalg.runtime import blas_library, configure_process
+settings = configure_process()
 n = 3000  # a 2-D grid Laplacian: supernodes large enough for CHOLMOD to call the BLAS
 T = sp.diags([-1.0, 2.01, -1.0], [-1, 0, 1], shape=(60, 60))
 C = (sp.kron(sp.eye(50), T) + sp.kron(sp.diags([-1.0, 2.0, -1.0], [-1, 0, 1], shape=(50, 50)),
@@ -130,7 +151,7 @@ C = (sp.kron(sp.eye(50), T) + sp.kron(sp.diags([-1.0, 2.0, -1.0], [-1, 0, 1], sh
 f = cholmod.Factor(cholmod.Lower(C))
 b = np.random.default_rng(0).standard_normal((n, 4))
 x = f.solve(b)
-print(cholmod.blas_library())
+print(blas_library() == settings.blas, blas_library())
 print(float(np.abs(C @ x - b).max() / np.abs(b).max()))
 """
 
@@ -151,8 +172,8 @@ def test_cholmod_calls_cvxopts_openblas_unless_cholespy_came_first(first):
         [sys.executable, "-c", _BLAS_CHECK.format(first=first)],
         capture_output=True, text=True, check=True, timeout=120,
     ).stdout.split()  # fmt: skip
-    blas, residual = out[-2], float(out[-1])
-    assert residual < 1e-12
+    same, blas, residual = out[-3], out[-2], float(out[-1])
+    assert same == "True" and residual < 1e-12
     if first:
         # cholespy's BLAS calls were bound at its import, or there is no cvxopt: the
         # reference BLAS, and the same solutions

@@ -10,8 +10,8 @@ import pytest
 from conftest import shared_mesh
 
 from bundledna.cli import main
-from descriptors.signatures.zero_sets import independent_subset
-from descriptors.surfaces.shapes import torus_of_revolution
+from descriptors.signatures.geometry_aware import independent_subset
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 
 
 def _check_doc(doc, beta):

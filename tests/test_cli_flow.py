@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from bundledna.cli import main
-from descriptors.surfaces.shapes import flat_klein_bottle, torus_of_revolution
+from descriptors.surfaces.flat_nonorientable import flat_klein_bottle
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 
 
 @pytest.fixture

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from bundledna.cli import main
-from descriptors.surfaces.shapes import torus_of_revolution
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 from tests.conftest import shared_mesh
 
 

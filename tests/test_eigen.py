@@ -2,17 +2,23 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import scipy.linalg as sla
 from scipy.sparse import diags as sp_diags
 
-from descriptors.bundles.solve import default_shift, prepare, solve_bundles
-from descriptors.linalg import eigen
-from descriptors.linalg import krylov as lanczos
-from descriptors.linalg.eigen import EigenSolverError, eigensolve
-from descriptors.surfaces.shapes import flat_torus, torus_of_revolution
-from descriptors.topology.generators import transition_set
+from descriptors.bundles.problem import prepare
+from descriptors.bundles.solve import default_shift, solve_bundles
+from descriptors.linalg import blocks, eigen, krylov
+from descriptors.linalg.eigen import eigensolve
+from descriptors.linalg.factorization import factorize
+from descriptors.linalg.hermitian import MostlyReal
+from descriptors.linalg.result import EigenSolverError
+from descriptors.surfaces.flat_orientable import flat_torus
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
+from descriptors.topology.classes import transition_set
 
 K = 20
 
@@ -86,8 +92,8 @@ def test_restart_path_is_taken_and_agrees(torus, reference):
         solves.append(R.shape[1])
         return fac.solve(R)
 
-    fac = eigen._factor((A - sig * B).tocsc(), "cholmod")
-    theta, X, steps = eigen.block_krylov_schur(B, counting, K, block=4, ncv=K + 8)
+    fac = factorize((A - sig * B).tocsc(), "cholmod")
+    theta, X, steps = krylov.block_krylov_schur(B, counting, K, block=4, ncv=K + 8)
     lam = np.sort(sig + 1.0 / theta)
     assert sum(solves) > K + 8  # more columns than fit in the basis: it restarted
     assert rel(ref["10"][1].eigenvalues, lam) < 1e-8
@@ -104,7 +110,7 @@ def test_multiplicity_eight_on_square_flat_torus():
     assert rel(dense, r.eigenvalues) < 1e-8
     # the default block (4) is as narrow as the discrete multiplicity: auto widens it and
     # solves again, and finds every copy
-    assert eigen.largest_cluster(dense) >= eigen.DEFAULT_BLOCK
+    assert eigen.largest_cluster(dense) >= krylov.DEFAULT_BLOCK
     auto = eigensolve(A, B, 30, sig)
     assert auto.method == "block" and auto.attempts >= 2
     assert rel(dense, auto.eigenvalues) < 1e-8
@@ -132,7 +138,7 @@ def test_rank_deficient_block_is_orthonormalized(torus):
     rng = np.random.default_rng(1)
     W = rng.standard_normal((B.shape[0], 3))
     W = np.hstack([W, W[:, :2] * 2.0])  # rank 3 of 5
-    Wn, BWn, R = lanczos._chol_qr(W, B @ W, B, np.zeros((W.shape[0], 0)), rng)
+    Wn, BWn, R = krylov._chol_qr(W, B @ W, B, np.zeros((W.shape[0], 0)), rng)
     assert np.abs(Wn.T @ (B @ Wn) - np.eye(5)).max() < 1e-12
     assert np.abs(BWn - B @ Wn).max() < 1e-12 * np.abs(BWn).max()
     assert np.abs(Wn @ R - W).max() < 1e-10 * np.abs(W).max()
@@ -176,7 +182,7 @@ def test_auto_falls_back_to_arpack(torus, reference, monkeypatch):
     A, B = mats["10"]
 
     def fail(*a, **kw):
-        raise lanczos.KrylovError("block eigensolver converged 0 of 20 eigenpairs")
+        raise krylov.KrylovError("block eigensolver converged 0 of 20 eigenpairs")
 
     monkeypatch.setattr(eigen, "block_krylov_schur", fail)
     r = eigensolve(A, B, K, sig)
@@ -219,10 +225,10 @@ def test_partial_reorthogonalization_changes_nothing(torus, reference, monkeypat
     sig, ref = reference
     A, B = mats["10"]
     part = eigensolve(A, B, K, sig)
-    monkeypatch.setattr(lanczos, "_SKIP_RATIO", 0.0)  # every pass over the whole basis
+    monkeypatch.setattr(krylov, "_SKIP_RATIO", 0.0)  # every pass over the whole basis
     full = eigensolve(A, B, K, sig)
-    monkeypatch.setattr(lanczos, "_SKIP_RATIO", 200.0)
-    monkeypatch.setattr(lanczos, "_SKIP_GROWN", 0.0)  # the guard turns partial passes off
+    monkeypatch.setattr(krylov, "_SKIP_RATIO", 200.0)
+    monkeypatch.setattr(krylov, "_SKIP_GROWN", 0.0)  # the guard turns partial passes off
     guarded = eigensolve(A, B, K, sig)
     assert_same_solution((part, full, guarded), full, ref["10"][1], B)
 
@@ -238,7 +244,8 @@ def assert_same_solution(results, best, arpack, B):
 
 @pytest.fixture(scope="module")
 def hermitian(torus):
-    from descriptors.bundles.holonomy import hermitian_matrices, problem_structure
+    from descriptors.bundles.holonomy import problem_structure
+    from descriptors.discretization.generator_phases import hermitian_matrices
 
     p, _ = torus
     A, B = hermitian_matrices(problem_structure(p), p.discretization, np.array([0.3, 0.15]))
@@ -277,7 +284,7 @@ def test_complex_warm_start_and_real_problem_refuses_complex_start(hermitian, to
     warm = eigensolve(A, B, K, sig, X0=cold.eigenvectors[:, :5])
     assert rel(lam, warm.eigenvalues) < 1e-10
     with pytest.raises(ValueError, match="complex warm start"):
-        lanczos.block_krylov_schur(
+        krylov.block_krylov_schur(
             B.real.tocsr(), lambda R: R, 4, X0=np.ones((A.shape[0], 1), dtype=complex)
         )
 
@@ -294,8 +301,8 @@ def test_complex_stiffness_with_real_mass(hermitian):
 def test_mostly_real_products_equal_the_complex_ones(hermitian):
     # the real entries act on the real view, the few complex ones separately
     A, B, _, _ = hermitian
-    assert eigen.MostlyReal.worth_it(B) and not eigen.MostlyReal.worth_it(B.real)
-    op = eigen.MostlyReal(B)
+    assert MostlyReal.worth_it(B) and not MostlyReal.worth_it(B.real)
+    op = MostlyReal(B)
     assert 0 < op.rest.nnz < 0.1 * B.nnz and op.real.nnz + op.rest.nnz == B.nnz
     rng = np.random.default_rng(1)
     n = B.shape[0]
@@ -313,9 +320,9 @@ def test_herm_dot_equals_the_conjugate_transpose_product():
     Y = rng.standard_normal((50, 3)) + 1j * rng.standard_normal((50, 3))
     for X in (Z, np.asfortranarray(Z), Z.real):
         ref = X.conj().T @ Y
-        assert np.abs(lanczos.herm_dot(X, Y) - ref).max() < 1e-13
+        assert np.abs(blocks.herm_dot(X, Y) - ref).max() < 1e-13
     assert np.allclose(
-        lanczos.column_dots(Z[:, :3], Y), np.einsum("ij,ij->j", Z[:, :3].conj(), Y).real
+        blocks.column_dots(Z[:, :3], Y), np.einsum("ij,ij->j", Z[:, :3].conj(), Y).real
     )
 
 
@@ -326,7 +333,7 @@ def test_permuting_columns_in_place_equals_taking_them():
     swaps[[2, 3]] = [3, 2]
     for order in (np.arange(7), swaps, rng.permutation(7)):
         X = X0.copy()
-        assert lanczos.permute_columns(X, order) is X
+        assert blocks.permute_columns(X, order) is X
         assert np.array_equal(X, X0[:, order])
 
 
@@ -336,42 +343,43 @@ def test_products_over_panels_of_rows_equal_the_single_products(dtype, monkeypat
         return np.abs(got - ref).max() <= 1e-14 * np.abs(ref).max()
 
     # panels of 256 rows: the 2000 rows are 7 full panels and a remainder
-    monkeypatch.setattr(lanczos, "_PANEL_BYTES", 256 * 8)
+    small = replace(blocks.panel_sizes(), panel_bytes=256 * 8)
+    monkeypatch.setattr(blocks, "panel_sizes", lambda: small)
     rng = np.random.default_rng(4)
     n, m, b = 2000, 30, 4
-    Q = np.asfortranarray(lanczos._random((n, m), rng, dtype))
-    W = lanczos._random((n, b), rng, dtype)
-    assert lanczos._panel_rows(m, Q.itemsize) == 256
+    Q = np.asfortranarray(krylov._random((n, m), rng, dtype))
+    W = krylov._random((n, b), rng, dtype)
+    assert blocks.panel_rows(m, Q.itemsize) == 256
     ref = Q.conj().T @ W
     for X in (Q, Q[:, :1], Q[:, 5:]):
-        got = lanczos.tall_dot(W, X)
+        got = blocks.tall_dot(W, X)
         assert _close(got, W.conj().T @ X)
-    assert _close(lanczos._inner(Q, W), ref)
-    assert _close(lanczos.herm_dot(W, W), W.conj().T @ W)
+    assert _close(blocks.inner(Q, W), ref)
+    assert _close(blocks.herm_dot(W, W), W.conj().T @ W)
     # both ways of W − Q h: narrow (one product per panel) and wide (one per column of W)
-    Qw = np.asfortranarray(lanczos._random((n, 70), rng, dtype))
+    Qw = np.asfortranarray(krylov._random((n, 70), rng, dtype))
     for X in (Q[:, :8], Q, Qw):
-        h = lanczos._random((X.shape[1], b), rng, dtype)
+        h = krylov._random((X.shape[1], b), rng, dtype)
         V = W.copy()
-        lanczos._subtract(V, X, h)
+        blocks.subtract(V, X, h)
         assert _close(V, W - X @ h)
     # fewer rows than two panels: one product
-    assert _close(lanczos.tall_dot(W[:300], Q[:300]), W[:300].conj().T @ Q[:300])
+    assert _close(blocks.tall_dot(W[:300], Q[:300]), W[:300].conj().T @ Q[:300])
 
 
 @pytest.mark.parametrize("dtype", [np.float64, np.complex128])
 def test_rounding_sized_components_go_through_the_single_precision_basis(dtype):
     rng = np.random.default_rng(3)
     n, m, b = 2000, 30, 4
-    Q = np.asfortranarray(lanczos._random((n, m), rng, dtype))
+    Q = np.asfortranarray(krylov._random((n, m), rng, dtype))
     Q32 = Q.astype(np.complex64 if dtype == np.complex128 else np.float32, order="F")
-    W = lanczos._random((n, b), rng, dtype)
+    W = krylov._random((n, b), rng, dtype)
     norms = np.linalg.norm(W, axis=0)
     for scale, shadow in ((1e-11, True), (1e-3, False)):
-        h = scale * lanczos._random((m, b), rng, dtype)
+        h = scale * krylov._random((m, b), rng, dtype)
         exact = W - Q @ h
         got = W.copy()
-        lanczos._remove(got, Q, Q32, h, norms)
+        krylov._remove(got, Q, Q32, h, norms)
         err = np.abs(got - exact).max() / np.abs(W).max()
         # the single-precision product is exact to far below double rounding of W; a large
         # h would be wrong by ~1e-8 relative there, so it takes the double-precision basis
@@ -385,9 +393,9 @@ def test_skipping_the_cholqr_check_keeps_orthogonality(torus, reference, monkeyp
     sig, ref = reference
     A, B = mats["11"]
     fast = eigensolve(A, B, K, sig)
-    monkeypatch.setattr(lanczos, "_CHOLQR_COND", 0.0)  # every block checked
+    monkeypatch.setattr(krylov, "_CHOLQR_COND", 0.0)  # every block checked
     checked = eigensolve(A, B, K, sig)
-    monkeypatch.setattr(lanczos, "_SHADOW", -1.0)  # every pass in double precision
+    monkeypatch.setattr(krylov, "_SHADOW", -1.0)  # every pass in double precision
     double = eigensolve(A, B, K, sig)
     assert_same_solution((fast, checked, double), double, ref["11"][1], B)
 
@@ -398,7 +406,7 @@ def test_skipping_the_cholqr_check_keeps_orthogonality(torus, reference, monkeyp
 )
 def test_ritz_vectors_reuse_the_single_precision_basis_when_they_fit(small, big, cols):
     buf = np.zeros((1001, 107), dtype=small, order="F")  # odd sizes: no alignment by luck
-    X = lanczos._reuse(buf, (1001, cols), big)
+    X = krylov._reuse(buf, (1001, cols), big)
     assert X.shape == (1001, cols) and X.dtype == big and X.flags.c_contiguous
     assert np.shares_memory(X, buf) == (2 * cols <= 107)
 
@@ -412,7 +420,7 @@ def test_the_basis_is_never_read_before_it_is_written(torus, reference, monkeypa
         X.fill(np.nan)
         return X
 
-    monkeypatch.setattr(lanczos, "mapped_empty", nan_filled)
+    monkeypatch.setattr(krylov, "mapped_empty", nan_filled)
     _, mats = torus
     sig, ref = reference
     A, B = mats[chi]
@@ -429,14 +437,14 @@ def test_when_every_pass_removes_most_of_the_norm_cholqr_measures_the_block(
     """DGKS never satisfied: three passes every step, and the Gram matrix carried through
     them is not trusted; CholQR measures the block itself, and the spectrum is unchanged."""
     measured = []
-    chol_qr = lanczos._chol_qr
+    chol_qr = krylov._chol_qr
 
     def spy(W, BW, B, Q, rng, out=None, M=None):
         measured.append(M is None)
         return chol_qr(W, BW, B, Q, rng, out=out, M=M)
 
-    monkeypatch.setattr(lanczos, "_chol_qr", spy)
-    monkeypatch.setattr(lanczos, "_DGKS", 1.0)  # after > before never holds
+    monkeypatch.setattr(krylov, "_chol_qr", spy)
+    monkeypatch.setattr(krylov, "_DGKS", 1.0)  # after > before never holds
     _, mats = torus
     sig, ref = reference
     A, B = mats["10"]

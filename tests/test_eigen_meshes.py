@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import pytest
 
-from descriptors.bundles.solve import read_problem, solve_bundles
-from descriptors.topology.generators import all_chis
+from descriptors.bundles.problem import read_problem
+from descriptors.bundles.solve import solve_bundles
+from descriptors.topology.classes import all_chis
 from tests.conftest import shared_mesh
 from tests.test_eigen import rel
 

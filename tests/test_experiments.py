@@ -9,25 +9,40 @@ import pandas as pd
 import pytest
 
 from bundledna.cli import main as cli_main
-from descriptors.bundles.solve import prepare, solve_bundles
-from descriptors.surfaces.shapes import genus_surface, torus_loops, torus_of_revolution
+from descriptors.bundles.problem import prepare
+from descriptors.bundles.solve import solve_bundles
+from descriptors.surfaces.genus_surface import genus_surface
+from descriptors.surfaces.perturbations import remesh
+from descriptors.surfaces.torus_of_revolution import torus_loops, torus_of_revolution
 from experiments import deformation as D
+from experiments import labelled_spectra, thickening
+from experiments.datasets import write_dataset
+from experiments.figures import fig7_spectra, fig9_boundary, validation_table
+from experiments.report.view3d import bundle_view
+from experiments.retrieval_descriptors import cotan_spectrum
+from experiments.retrieval_protocol import (
+    bootstrap_ci,
+    cross_validated,
+    rankings,
+    tolerant_distances,
+)
+from experiments.retrieval_study import run_study
 
 
 @pytest.fixture(scope="module")
 def genus1_case():
-    return D.genus_case(1, 14)
+    return thickening.genus_case(1, 14)
 
 
 def test_thickening_frames_start_at_frame_one_and_grow_inside_the_bump(genus1_case):
     c = genus1_case
-    frames = D.thickening_frames(c.V, c.F, c.center, c.radius, c.amount, 5)
+    frames = thickening.thickening_frames(c.V, c.F, c.center, c.radius, c.amount, 5)
     assert np.array_equal(frames[0], c.V)
     disp = [np.linalg.norm(f - c.V, axis=1) for f in frames]
     outside = np.linalg.norm(c.V - c.center, axis=1) >= c.radius
     assert all(np.all(d[outside] == 0) for d in disp)
     assert np.all(np.diff([d.max() for d in disp]) > 0)
-    w = D.bump_weights(c.V, c.center, c.radius)
+    w = thickening.bump_weights(c.V, c.center, c.radius)
     assert disp[-1].max() == pytest.approx(c.amount * w.max(), rel=1e-6)
 
 
@@ -35,8 +50,8 @@ def test_reference_loops_are_nontrivial_and_independent(genus1_case):
     c = genus1_case
     p = prepare(c.V, c.F)
     s = solve_bundles(p, 2)
-    tube = [D.holonomies(p, b.transition, [c.tube_loop])[0] for b in s.bundles]
-    along = [D.holonomies(p, b.transition, [c.along_loop])[0] for b in s.bundles]
+    tube = [labelled_spectra.holonomies(p, b.transition, [c.tube_loop])[0] for b in s.bundles]
+    along = [labelled_spectra.holonomies(p, b.transition, [c.along_loop])[0] for b in s.bundles]
     # the two loops form a basis of H_1: the four bundles have four distinct signatures
     assert len(set(zip(tube, along, strict=True))) == 4
     assert sorted(tube) == [-1, -1, 1, 1]
@@ -44,15 +59,14 @@ def test_reference_loops_are_nontrivial_and_independent(genus1_case):
 
 def test_transfer_loop_keeps_the_homology_class():
     V, F = torus_of_revolution(1.0, 0.4, 30, 12)
-    from descriptors.surfaces.shapes import remesh
 
     V2, F2 = remesh(V, F, seed=3)
     par, mer = torus_loops(30, 12)
     p1, p2 = prepare(V, F), prepare(V2, F2)
     s1, s2 = solve_bundles(p1, 2), solve_bundles(p2, 2)
-    loops2 = [D.transfer_loop(V, lp, p2.V, p2.F) for lp in (par, mer)]
-    sig1 = sorted(D.holonomies(p1, b.transition, [par, mer]) for b in s1.bundles)
-    sig2 = sorted(D.holonomies(p2, b.transition, loops2) for b in s2.bundles)
+    loops2 = [thickening.transfer_loop(V, lp, p2.V, p2.F) for lp in (par, mer)]
+    sig1 = sorted(labelled_spectra.holonomies(p1, b.transition, [par, mer]) for b in s1.bundles)
+    sig2 = sorted(labelled_spectra.holonomies(p2, b.transition, loops2) for b in s2.bundles)
     assert sig1 == sig2 == sorted([(1, 1), (1, -1), (-1, 1), (-1, -1)])
 
 
@@ -77,8 +91,6 @@ def test_deformation_quick_run_writes_sane_files(genus1_case, tmp_path):
 
 
 def test_cotan_baseline_equals_trivial_p1_spectrum():
-    from experiments.retrieval_study import cotan_spectrum
-
     V, F = genus_surface(1, 14)
     lam_b, area = cotan_spectrum(V, F, 12)
     p = prepare(V, F, order=1)
@@ -89,8 +101,6 @@ def test_cotan_baseline_equals_trivial_p1_spectrum():
 
 
 def test_validation_table_quick_converges_at_the_theoretical_rates(tmp_path):
-    from experiments.figures import validation_table
-
     df = validation_table(tmp_path, quick=True, k=10)
     assert (tmp_path / "validation.csv").is_file() and (tmp_path / "validation.md").is_file()
     assert (tmp_path / "validation.png").stat().st_size > 0
@@ -107,8 +117,6 @@ def test_validation_table_quick_converges_at_the_theoretical_rates(tmp_path):
 
 
 def test_dataset_is_deterministic_under_the_seed(tmp_path):
-    from experiments.datasets import write_dataset
-
     kw = dict(quick=True, members=2, classes=("torus_r30", "g2_plain"))
     m1 = write_dataset(tmp_path / "a", seed=5, **kw)
     write_dataset(tmp_path / "b", seed=5, **kw)
@@ -124,9 +132,6 @@ def test_dataset_is_deterministic_under_the_seed(tmp_path):
 
 
 def test_retrieval_study_tiny(tmp_path):
-    from experiments.datasets import write_dataset
-    from experiments.retrieval_study import run_study
-
     m = write_dataset(
         tmp_path / "ds", quick=True, members=3, classes=("torus_r30", "torus_r34", "ring_stretched")
     )
@@ -142,8 +147,6 @@ def test_retrieval_study_tiny(tmp_path):
 
 
 def test_bootstrap_interval_contains_the_mean_and_shrinks():
-    from experiments.retrieval_study import bootstrap_ci
-
     rng = np.random.default_rng(0)
     small = rng.uniform(size=20)
     big = rng.uniform(size=2000)
@@ -154,8 +157,6 @@ def test_bootstrap_interval_contains_the_mean_and_shrinks():
 
 
 def test_tolerant_rule_compares_per_value_and_across_beta():
-    from experiments.retrieval_study import rankings, tolerant_distances
-
     k = 3
     X = [
         np.array([1.0, 2.0, 3.0]),  # beta 0
@@ -184,8 +185,6 @@ def test_tolerant_rule_compares_per_value_and_across_beta():
 
 
 def test_cross_validation_on_a_subset_of_queries():
-    from experiments.retrieval_study import cross_validated
-
     rng = np.random.default_rng(0)
     labels = [c for c in "abc" for _ in range(6)]
     centre = {"a": 1.0, "b": 2.0, "c": 3.0}
@@ -207,8 +206,6 @@ def test_experiment_cli_rejects_bad_options(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_figures_quick(tmp_path):
-    from experiments.figures import fig7_spectra, fig9_boundary
-
     doc = fig7_spectra(tmp_path, quick=True, k=10)
     assert doc["distinct_spectra"] >= 6  # 16 bundles, symmetric shape: some coincide
     assert (tmp_path / "fig7_spectra.png").stat().st_size > 0
@@ -218,9 +215,6 @@ def test_figures_quick(tmp_path):
 
 
 def test_view3d_of_a_torus_shows_the_sign_flip_across_the_transition_set():
-    from descriptors.surfaces.shapes import torus_of_revolution
-    from experiments.view3d import bundle_view
-
     V, F = torus_of_revolution(1.0, 0.4, 32, 12)
     fig, doc = bundle_view(V, F, k=8, n_eigenfunctions=2)
     mesh = fig.data[0]

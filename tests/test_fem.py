@@ -1,4 +1,4 @@
-"""Local matrices and signed assembly (descriptors.discretization.assembly)."""
+"""Local matrices and bundle assembly (descriptors.discretization: lagrange_triangle, assembly)."""
 
 from __future__ import annotations
 
@@ -7,12 +7,17 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from descriptors.discretization.assembly import discretize, local_matrices
-from descriptors.discretization.gauge import vertex_signs
+from descriptors.discretization.assembly import discretize
+from descriptors.discretization.lagrange_triangle import local_matrices
+from descriptors.discretization.transition_signs import vertex_signs
+from descriptors.mesh.measure import edge_lengths
 from descriptors.mesh.readers import read_mesh
-from descriptors.mesh.validate import edge_lengths, validate_mesh
-from descriptors.surfaces.shapes import sphere, torus_of_revolution
-from descriptors.topology.generators import edge_topology, transition_set, tree_cotree
+from descriptors.mesh.validate import validate_mesh
+from descriptors.surfaces.sphere import sphere
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
+from descriptors.topology.classes import transition_set
+from descriptors.topology.edges import edge_topology
+from descriptors.topology.generators import tree_cotree
 from tests.conftest import shared_mesh
 
 

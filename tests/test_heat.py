@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from descriptors.bundles.solve import default_shift, load_mesh, prepare, solve_bundles
+from descriptors.bundles.problem import load_mesh, prepare
+from descriptors.bundles.solve import default_shift, solve_bundles
 from descriptors.linalg.eigen import eigensolve
 from descriptors.signatures.heat import (
     SOG,
@@ -16,8 +17,10 @@ from descriptors.signatures.heat import (
     scale_invariant_hks,
     spectra_hks,
 )
-from descriptors.surfaces.shapes import add_noise, flat_torus, torus_of_revolution
-from descriptors.topology.generators import transition_set
+from descriptors.surfaces.flat_orientable import flat_torus
+from descriptors.surfaces.perturbations import add_noise
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
+from descriptors.topology.classes import transition_set
 from tests.conftest import shared_mesh
 
 

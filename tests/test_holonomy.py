@@ -11,25 +11,24 @@ import numpy as np
 import pytest
 
 from descriptors.bundles.holonomy import (
-    HolonomyError,
-    hermitian_matrices,
     holonomy_spectrum,
-    loop_exponents,
     parse_phases,
     problem_structure,
     real_chi,
+)
+from descriptors.bundles.problem import prepare
+from descriptors.bundles.solve import solve_bundle
+from descriptors.discretization.generator_phases import (
+    HolonomyError,
+    hermitian_matrices,
+    loop_exponents,
     vertex_defects,
 )
-from descriptors.bundles.solve import prepare, solve_bundle
-from descriptors.surfaces.shapes import (
-    flat_cylinder,
-    flat_klein_bottle,
-    flat_torus,
-    seam_loops,
-    torus_loops,
-    torus_of_revolution,
-)
+from descriptors.surfaces.flat_nonorientable import flat_klein_bottle
+from descriptors.surfaces.flat_orientable import flat_cylinder, flat_torus
+from descriptors.surfaces.seams import seam_loops
 from descriptors.surfaces.sturm_liouville import torus_of_revolution_u1_eigenvalues
+from descriptors.surfaces.torus_of_revolution import torus_loops, torus_of_revolution
 
 A_T, B_T = 1.0, 1.3
 PHASES = np.array([0.2, 0.35])

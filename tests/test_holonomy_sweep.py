@@ -10,12 +10,13 @@ import pytest
 
 from bundledna.cli import main as cli_main
 from descriptors.bundles.holonomy import holonomy_spectrum
-from descriptors.bundles.solve import prepare, solve_bundle
-from descriptors.surfaces.shapes import remesh
-from experiments import deformation as D
+from descriptors.bundles.problem import prepare
+from descriptors.bundles.solve import solve_bundle
+from descriptors.surfaces.perturbations import remesh
 from experiments import figures_sweep as FS
 from experiments import holonomy_phases as P
 from experiments import holonomy_sweep as H
+from experiments import sweep_result, thickening
 
 
 def rel_err(a, b):
@@ -25,8 +26,8 @@ def rel_err(a, b):
 @pytest.fixture(scope="module")
 def genus1():
     """Small genus-1 case (its tube loop is not a reference loop: w = (1, 1))."""
-    case = D.genus_case(1, 12)
-    frames = D.thickening_frames(case.V, case.F, case.center, case.radius, case.amount, 4)
+    case = thickening.genus_case(1, 12)
+    frames = thickening.thickening_frames(case.V, case.F, case.center, case.radius, case.amount, 4)
     p1 = prepare(frames[0], case.F)
     refs = P.reference_loops(p1)
     w = P.tube_weights(p1, refs, case.tube_loop, case.along_loop)
@@ -55,9 +56,9 @@ def test_phases_on_a_remeshing_follow_the_transferred_loops(genus1):
     case, frames, p1, refs, w = genus1
     Vr, Fr = remesh(frames[0], case.F, seed=2000)
     p = prepare(Vr, Fr)
-    loops = [D.transfer_loop(p1.V, lp, p.V, p.F) for lp in refs]
-    tube = D.transfer_loop(p1.V, case.tube_loop, p.V, p.F)
-    along = D.transfer_loop(p1.V, case.along_loop, p.V, p.F)
+    loops = [thickening.transfer_loop(p1.V, lp, p.V, p.F) for lp in refs]
+    tube = thickening.transfer_loop(p1.V, case.tube_loop, p.V, p.F)
+    along = thickening.transfer_loop(p1.V, case.along_loop, p.V, p.F)
     E_inv = P.integer_inverse(P.exponent_matrix(p, loops))
     a = P.generator_phases(E_inv, 0.2 * w)
     assert P.circular_gap(P.loop_phase(p, tube, a), 0.2) < 1e-12
@@ -97,7 +98,7 @@ def test_real_phases_equal_the_real_bundles(genus1, frame):
 
 
 def test_kitten_tube_is_a_reference_loop_and_its_ends_are_labelled():
-    case = D.kitten_case()
+    case = thickening.kitten_case()
     p = prepare(case.V, case.F)
     refs = P.reference_loops(p)
     w = P.tube_weights(p, refs, case.tube_loop, case.along_loop)
@@ -133,7 +134,7 @@ def test_run_sweep_and_write_outputs_tiny(genus1, tmp_path):
     v = g["verdict"]["spread"]["noise"]
     assert v["intermediate_beats_both_ends"] in (True, False)
     assert v["fixed_settings_total"] == len(res.k_grid) * 2
-    assert H.fixed_setting_curve(res).shape == (3,)
+    assert sweep_result.fixed_setting_curve(res).shape == (3,)
 
 
 def test_run_sweep_rejects_bad_arguments(genus1):

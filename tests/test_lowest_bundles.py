@@ -5,13 +5,8 @@ from itertools import combinations
 import numpy as np
 import pytest
 
-from descriptors.bundles.solve import (
-    generator_signs,
-    prepare,
-    read_problem,
-    solve_bundle,
-    solve_bundles,
-)
+from descriptors.bundles.problem import prepare, read_problem
+from descriptors.bundles.solve import generator_signs, solve_bundle, solve_bundles
 from descriptors.signatures.lowest_bundles import (
     evaluation_bound,
     lowest_bundles,
@@ -19,8 +14,8 @@ from descriptors.signatures.lowest_bundles import (
     search_lowest,
 )
 from descriptors.signatures.shape_dna import shape_dna
-from descriptors.surfaces.shapes import genus_surface
-from descriptors.topology.generators import all_chis
+from descriptors.surfaces.genus_surface import genus_surface
+from descriptors.topology.classes import all_chis
 from tests.conftest import shared_mesh
 
 

@@ -5,16 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from descriptors.mesh.errors import MeshError
+from descriptors.mesh.measure import edge_lengths
 from descriptors.mesh.readers import read_mesh
-from descriptors.mesh.validate import MeshError, edge_lengths, mesh_info, validate_mesh
-from descriptors.surfaces.shapes import (
-    flat_cylinder,
-    flat_klein_bottle,
-    flat_moebius_strip,
-    flat_torus,
-    sphere,
-    torus_of_revolution,
-)
+from descriptors.mesh.validate import _one_fan_each, mesh_info, nonmanifold_vertices, validate_mesh
+from descriptors.surfaces.flat_nonorientable import flat_klein_bottle, flat_moebius_strip
+from descriptors.surfaces.flat_orientable import flat_cylinder, flat_torus
+from descriptors.surfaces.sphere import sphere
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
+from descriptors.topology.edges import edge_topology
 from tests.conftest import shared_mesh
 
 TET_V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
@@ -109,22 +108,6 @@ def test_components_refused_or_largest_kept():
     assert len(F2) == len(Fs) and np.allclose(V2, Vs)
 
 
-def test_file_errors(tmp_path):
-    with pytest.raises(MeshError, match="no such file"):
-        read_mesh(tmp_path / "missing.off")
-    with pytest.raises(MeshError, match="directory"):
-        read_mesh(tmp_path)
-    (tmp_path / "e.off").write_text("")
-    with pytest.raises(MeshError, match="empty"):
-        read_mesh(tmp_path / "e.off")
-    (tmp_path / "huge.off").write_text("OFF\n999999999 1 0\n0 0 0\n")
-    with pytest.raises(MeshError, match="truncated"):
-        read_mesh(tmp_path / "huge.off")
-    (tmp_path / "x.xyz").write_text("1 2 3\n")
-    with pytest.raises(MeshError, match="unsupported format"):
-        read_mesh(tmp_path / "x.xyz")
-
-
 def _glue(F, a, b):
     """``F`` with vertex ``b`` replaced by ``a``, renumbered to close the gap."""
     F = np.where(F == b, a, F)
@@ -132,9 +115,6 @@ def _glue(F, a, b):
 
 
 def test_fan_shortcut_agrees_with_fan_components():
-    from descriptors.mesh.validate import _one_fan_each, nonmanifold_vertices
-    from descriptors.topology.generators import edge_topology
-
     _, Fs = sphere(2)
     _, Fc, _ = flat_cylinder(1.0, 1.0, 6, 4)
     cases = {

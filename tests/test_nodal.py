@@ -1,6 +1,6 @@
 """Zero sets of bundle eigenfunctions: homology classes, lengths, geometry-aware generators.
 
-The central check (seed §4.1.2, DESIGN.md §3): the union of the zero-set components of the
+The central check (the paper §4.1.2): the union of the zero-set components of the
 first eigenfunction of bundle χ has homology class χ. It is checked two independent ways:
 through the pushed primal edge cycles and the tree–cotree dual loops (``homology_class``), and by
 counting crossings of the zero set with closed edge loops, which must equal the holonomy of the
@@ -13,17 +13,17 @@ import numpy as np
 import pytest
 from conftest import shared_mesh
 
-from descriptors.bundles.solve import load_mesh, prepare, solve_bundles
-from descriptors.discretization.gauge import holonomy
-from descriptors.signatures.zero_sets import (
-    bundle_zero_set,
+from descriptors.bundles.problem import load_mesh, prepare
+from descriptors.bundles.solve import solve_bundles
+from descriptors.discretization.transition_signs import holonomy
+from descriptors.signatures.geometry_aware import (
     geometry_aware_generators,
     independent_subset,
     nontrivial_chis,
-    zero_set,
 )
-from descriptors.surfaces.shapes import torus_loops, torus_of_revolution
-from descriptors.topology.generators import format_chi
+from descriptors.signatures.zero_sets import bundle_zero_set, zero_set
+from descriptors.surfaces.torus_of_revolution import torus_loops, torus_of_revolution
+from descriptors.topology.classes import format_chi
 
 R, r, NU, NV = 1.0, 0.4, 60, 24
 

@@ -27,7 +27,7 @@ def test_mapped_empty_is_an_empty_array(order):
 
 
 # In a fresh process: in this one a test may have set glibc to serve large arrays from memory
-# it already holds (descriptors.bundles.workers.retain_freed_memory), where nothing faults.
+# it already holds (descriptors.linalg.runtime.retain_freed_memory), where nothing faults.
 _FAULTS = """
 import json, resource
 import numpy as np

@@ -12,9 +12,10 @@ import pytest
 
 import descriptors.bundles.solve as spectra_mod
 from bundledna.cli import main
-from descriptors.bundles.solve import prepare, solve_bundles
+from descriptors.bundles.problem import prepare
+from descriptors.bundles.solve import solve_bundles
 from descriptors.bundles.workers import BundleWorkerError, check_workers
-from descriptors.surfaces.shapes import genus_surface
+from descriptors.surfaces.genus_surface import genus_surface
 from tests.conftest import default_sigint
 
 K = 6
@@ -179,7 +180,7 @@ def test_solve_bundles_rejects_bad_workers(genus2):
 
 @pytest.fixture(scope="module")
 def torus_file(tmp_path_factory):
-    from descriptors.surfaces.shapes import torus_of_revolution
+    from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 
     V, F = torus_of_revolution(1.0, 0.4, 16, 8)
     path = tmp_path_factory.mktemp("mesh") / "torus.off"
@@ -251,8 +252,8 @@ def test_workers_die_with_a_parent_killed_outright(tmp_path):
     pids = tmp_path / "pids"
     script = f"""
 import threading, time, multiprocessing as mp
-from descriptors.bundles.solve import prepare, solve_bundles
-from descriptors.surfaces.shapes import genus_surface
+from descriptors.spectra import prepare, solve_bundles
+from descriptors.surfaces.genus_surface import genus_surface
 p = prepare(*genus_surface(2, 14, seed=0))
 def report():
     time.sleep(1.5)
@@ -293,7 +294,7 @@ def test_freed_memory_is_retained_for_reuse():
     script = """
 import os, sys
 import numpy as np
-from descriptors.bundles.workers import retain_freed_memory
+from descriptors.linalg.runtime import retain_freed_memory
 if sys.argv[1] == "retain":
     assert retain_freed_memory()
 def rss():
@@ -317,7 +318,7 @@ def test_hugepage_advice_is_switched_off_in_a_fresh_process():
 
     script = """
 import numpy as np
-from descriptors.bundles.workers import skip_hugepage_advice
+from descriptors.linalg.runtime import skip_hugepage_advice
 mod = getattr(np, "_core", None) or np.core
 get = mod.multiarray._get_madvise_hugepage
 assert skip_hugepage_advice()

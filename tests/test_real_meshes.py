@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import json
 
-from experiments.real_meshes import TINY_MESHES, real_meshes_section, run
+from experiments.real_meshes import TINY_MESHES, run
+from experiments.report.sections import real_meshes_section
 
 
 def test_real_meshes_run_and_section(tmp_path):

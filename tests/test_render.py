@@ -7,12 +7,13 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
-from descriptors.surfaces.shapes import torus_of_revolution
-from experiments.render import (
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
+from experiments.report.camera import view_frame
+from experiments.report.render import (
+    _drop_short_runs,
     level_set_segments,
     render_panels,
     render_scalar,
-    view_frame,
     visible_pieces,
     zbuffer,
 )
@@ -154,8 +155,6 @@ def test_colour_bar_only_with_a_scalar_field(torus, tmp_path):
 
 
 def test_drop_short_runs():
-    from experiments.render import _drop_short_runs
-
     m = np.array([1, 1, 1, 0, 1, 0, 0, 1, 1, 1, 1, 0, 0, 0, 0, 1], bool)
     np.testing.assert_array_equal(
         _drop_short_runs(m, 3), [1, 1, 1, 0, 0, 0, 0, 1, 1, 1, 1, 0, 0, 0, 0, 0]

@@ -1,8 +1,8 @@
 """The demo report: every image it links exists, and a real headless browser loads them all.
 
 The report is built by ``bundledna demo --tiny`` (seconds). The browser part runs when Debian's
-``/usr/bin/chromium`` is installed (FACTS.md: ``apt-get install --no-install-recommends
-chromium``) and is skipped otherwise. With ``?check=1`` the page's own script records each
+``/usr/bin/chromium`` is installed (``apt-get install --no-install-recommends chromium``) and is
+skipped otherwise. With ``?check=1`` the page's own script records each
 image's ``naturalWidth`` in ``<body data-imgcheck>`` after the load event; ``--dump-dom`` shows it.
 The page's first script keeps every uncaught error, failed resource and ``console.error`` call
 in ``<body data-errors>``, and the 3-D view records in ``<body data-view3d>`` that it was drawn

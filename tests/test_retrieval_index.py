@@ -13,8 +13,11 @@ import pyarrow.parquet as pq
 import pytest
 
 from bundledna.cli import main
-from descriptors.bundles.solve import prepare, solve_bundles
-from descriptors.surfaces.shapes import genus_surface, sphere, torus_of_revolution
+from descriptors.bundles.problem import prepare
+from descriptors.bundles.solve import solve_bundles
+from descriptors.surfaces.genus_surface import genus_surface
+from descriptors.surfaces.sphere import sphere
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 from retrieval.dataset import DatasetError, load_dataset
 from retrieval.indexing import build_index
 from retrieval.search import load_index

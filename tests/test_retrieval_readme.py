@@ -7,7 +7,9 @@ from pathlib import Path
 
 import igl
 
-from descriptors.surfaces.shapes import rigid_motion, sphere, torus_of_revolution
+from descriptors.surfaces.perturbations import rigid_motion
+from descriptors.surfaces.sphere import sphere
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 from retrieval.indexing import build_index
 from retrieval.store import IndexParams
 

@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 
 from bundledna.cli import main
-from descriptors.surfaces.shapes import remesh, rigid_motion, sphere, torus_of_revolution
+from descriptors.surfaces.perturbations import remesh, rigid_motion
+from descriptors.surfaces.sphere import sphere
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 from retrieval.indexing import build_index
 from retrieval.search import QueryError, ShapeIndex
 from retrieval.store import IndexParams

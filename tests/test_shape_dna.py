@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from descriptors.bundles.solve import prepare, solve_bundles
+from descriptors.bundles.problem import prepare
+from descriptors.bundles.solve import solve_bundles
 from descriptors.signatures.shape_dna import (
     DescriptorMismatch,
     check_compatible,
@@ -13,7 +14,9 @@ from descriptors.signatures.shape_dna import (
     required_k,
     shape_dna,
 )
-from descriptors.surfaces.shapes import genus_surface, rigid_motion, scale, sphere
+from descriptors.surfaces.genus_surface import genus_surface
+from descriptors.surfaces.perturbations import rigid_motion, scale
+from descriptors.surfaces.sphere import sphere
 
 K = 20
 INVARIANT = ("trivial", "pooled", "ranked")

@@ -10,6 +10,8 @@ import pytest
 
 from bundledna.cli import main as cli_main
 from experiments import shrec_robustness as S
+from experiments.retrieval_descriptors import HKS_TIMES, SOG, hks_descriptor, hks_times
+from experiments.shrec_evaluation import DESCRIPTORS
 from experiments.transforms import TRANSFORMS
 
 TINY = S.Config(bases=("knot.obj", "spot.obj"), strengths=(1, 2), target_vertices=300, k_max=5)
@@ -47,10 +49,10 @@ def test_tiny_run_numbers_are_measures(tiny_run):
     for r in doc["differences"]:
         assert -1 <= r["mAP_lo"] <= r["mAP"] + 1e-12 <= r["mAP_hi"] + 2e-12 <= 1 + 2e-12
     pq = pd.read_csv(tiny_run / "robustness.csv")
-    assert set(pq["descriptor"]) == set(S.DESCRIPTORS)
+    assert set(pq["descriptor"]) == set(DESCRIPTORS)
     assert pq[["NN", "FT", "ST", "E", "DCG", "mAP"]].stack().between(0, 1).all()
     # every query under every rule and descriptor
-    assert len(pq) == doc["queries"] * len(S.DESCRIPTORS) * 2
+    assert len(pq) == doc["queries"] * len(DESCRIPTORS) * 2
 
 
 def test_topology_queries_changed_beta_and_scaling_did_not(tiny_run):
@@ -72,8 +74,8 @@ def test_tiny_run_measures_scale_invariance_and_bending_stretch(tiny_run):
 
 def test_heat_trace_descriptor_is_positive_decreasing_and_scale_free():
     lam = 4 * np.pi * np.arange(1, 11, dtype=float)
-    h = S.hks_descriptor(lam, 10)
-    assert h.shape == (S.HKS_TIMES,) and np.all(h > 0) and np.all(np.diff(h) < 0)
-    t = S.hks_times(10)
-    assert t[0] == pytest.approx(S.SOG / (40 * np.pi))
-    assert t[-1] == pytest.approx(S.SOG / (4 * np.pi))
+    h = hks_descriptor(lam, 10)
+    assert h.shape == (HKS_TIMES,) and np.all(h > 0) and np.all(np.diff(h) < 0)
+    t = hks_times(10)
+    assert t[0] == pytest.approx(SOG / (40 * np.pi))
+    assert t[-1] == pytest.approx(SOG / (4 * np.pi))

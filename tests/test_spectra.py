@@ -9,25 +9,27 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from descriptors.bundles.solve import bundle_spectra, load_mesh, prepare, solve_bundles
-from descriptors.discretization.gauge import holonomy, vertex_signs
+from descriptors.bundles.problem import load_mesh, prepare
+from descriptors.bundles.solve import bundle_spectra, solve_bundles
+from descriptors.discretization.transition_signs import holonomy, vertex_signs
 from descriptors.linalg.eigen import eigensolve
-from descriptors.surfaces.shapes import (
-    flat_cylinder,
-    flat_cylinder_eigenvalues,
+from descriptors.surfaces.flat_nonorientable import (
     flat_klein_bottle,
     flat_klein_bottle_eigenvalues,
     flat_moebius_eigenvalues,
     flat_moebius_strip,
+)
+from descriptors.surfaces.flat_orientable import (
+    flat_cylinder,
+    flat_cylinder_eigenvalues,
     flat_torus,
     flat_torus_eigenvalues,
-    seam_loops,
-    sphere,
-    torus_loops,
-    torus_of_revolution,
 )
+from descriptors.surfaces.seams import seam_loops
+from descriptors.surfaces.sphere import sphere
 from descriptors.surfaces.sturm_liouville import torus_of_revolution_eigenvalues
-from descriptors.topology.generators import format_chi, homology_class, transition_set
+from descriptors.surfaces.torus_of_revolution import torus_loops, torus_of_revolution
+from descriptors.topology.classes import format_chi, homology_class, transition_set
 from tests.conftest import shared_mesh
 
 
@@ -208,8 +210,8 @@ def test_real_meshes_all_bundles_small_residuals(name, beta):
 @pytest.mark.parametrize("order", [1, 2, 3])
 def test_gauge_of_a_bundle_is_the_product_of_the_generators_gauges(order):
     from descriptors.bundles.solve import _bundle_signs, generator_signs
-    from descriptors.surfaces.shapes import genus_surface
-    from descriptors.topology.generators import all_chis
+    from descriptors.surfaces.genus_surface import genus_surface
+    from descriptors.topology.classes import all_chis
 
     V, F = genus_surface(2, 6, seed=0)
     p = prepare(V, F, order)

@@ -1,27 +1,17 @@
-"""Edges, orientation and tree–cotree generators (descriptors.topology.generators)."""
+"""Edges and orientation, tree–cotree generators and bundle classes (descriptors.topology)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from descriptors.mesh.validate import edge_lengths
-from descriptors.surfaces.shapes import (
-    flat_cylinder,
-    flat_klein_bottle,
-    flat_moebius_strip,
-    flat_torus,
-    torus_of_revolution,
-)
-from descriptors.topology.generators import (
-    all_chis,
-    edge_topology,
-    homology_class,
-    orientation,
-    parse_chi,
-    transition_set,
-    tree_cotree,
-)
+from descriptors.mesh.measure import edge_lengths
+from descriptors.surfaces.flat_nonorientable import flat_klein_bottle, flat_moebius_strip
+from descriptors.surfaces.flat_orientable import flat_cylinder, flat_torus
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
+from descriptors.topology.classes import all_chis, homology_class, parse_chi, transition_set
+from descriptors.topology.edges import edge_topology, orientation
+from descriptors.topology.generators import tree_cotree
 
 
 def shapes():
@@ -110,9 +100,9 @@ def test_large_mesh_index_keys_do_not_overflow(method):
 
 
 def test_known_zero_beta_skips_the_trees_and_gives_the_empty_basis():
-    from descriptors.bundles.solve import prepare
+    from descriptors.bundles.problem import prepare
     from descriptors.mesh.validate import validate_mesh
-    from descriptors.surfaces.shapes import sphere
+    from descriptors.surfaces.sphere import sphere
 
     V, F = sphere(3)
     keep = V[F].mean(axis=1)[:, 2] > 0.1

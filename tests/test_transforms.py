@@ -8,9 +8,11 @@ import igl
 import numpy as np
 import pytest
 
-from descriptors.bundles.solve import prepare, solve_bundles
+from descriptors.bundles.problem import prepare
+from descriptors.bundles.solve import solve_bundles
 from descriptors.mesh.readers import read_mesh
-from descriptors.surfaces.shapes import sphere, torus_of_revolution
+from descriptors.surfaces.sphere import sphere
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 from experiments import surgery
 from experiments import transforms as T
 from tests.conftest import shared_mesh

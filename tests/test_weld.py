@@ -9,16 +9,17 @@ import numpy as np
 import pytest
 
 from bundledna.cli import main
-from descriptors.bundles.solve import bundle_spectra, load_mesh, prepare, solve_bundles
+from descriptors.bundles.problem import load_mesh, prepare
+from descriptors.bundles.solve import bundle_spectra, solve_bundles
+from descriptors.mesh.errors import MeshError
 from descriptors.mesh.readers import read_mesh
-from descriptors.mesh.validate import MeshError
 from descriptors.mesh.weld import (
     DEFAULT_WELD_TOLERANCE,
     coincident_vertices,
     weld_tolerance,
     weld_vertices,
 )
-from descriptors.surfaces.shapes import torus_of_revolution
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 from experiments.data import DEFAULT_MESHES
 from experiments.real_meshes import max_relative_difference, seam_split, soup
 from tests.conftest import shared_mesh

@@ -105,7 +105,7 @@ def add_jobs_option(p) -> None:
 
 def read_problem_from_args(args, bc: bool = True):
     """The prepared mesh of a command: its MESH argument and the shared mesh options."""
-    from descriptors.bundles.solve import read_problem
+    from descriptors.bundles.problem import read_problem
 
     return read_problem(
         args.mesh,

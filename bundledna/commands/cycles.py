@@ -78,7 +78,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from descriptors.signatures.zero_sets import geometry_aware_generators
+    from descriptors.signatures.geometry_aware import geometry_aware_generators
 
     if args.k < 1:
         raise ValueError(f"--k must be positive, got {args.k}")

@@ -53,7 +53,9 @@ def run(args) -> int:
     from experiments import real_meshes, retrieval_study
     from experiments.datasets import write_dataset
     from experiments.figures import fig7_spectra, fig9_boundary, validation_table
-    from experiments.report import build_report, write_json
+    from experiments.outputs import write_json
+    from experiments.report.build import build_report
+    from experiments.report.view3d import write_view
 
     if not args.verbose:
         # generated remeshings carry a few thin triangles on purpose; one warning per mesh
@@ -107,8 +109,6 @@ def run(args) -> int:
         timings["figures"] = time.perf_counter() - t
     t = time.perf_counter()
     _say("demo: interactive 3-D view (a bundle's eigenfunctions, zero sets and HKS)")
-    from experiments.view3d import write_view
-
     write_view(out / "view3d", k=20 if args.tiny else 40)
     timings["view3d"] = time.perf_counter() - t
     total = time.perf_counter() - t0
@@ -132,13 +132,15 @@ def run(args) -> int:
 
 
 def _run_deformation(out: Path, frames: int, tiny: bool) -> None:
-    from experiments import deformation as D
+    from experiments.deformation import run_case, write_outputs
+    from experiments.snr import DETECT, K_GRID, METRICS
+    from experiments.thickening import genus_case, kitten_case
 
     if tiny:
-        cases = [D.genus_case(1, 12)]
+        cases = [genus_case(1, 12)]
         cfg = dict(k=10, n_noise=6, n_remesh=2)
     else:
-        cases = [D.genus_case(1, 16), D.genus_case(2, 12), D.kitten_case()]
+        cases = [genus_case(1, 16), genus_case(2, 12), kitten_case()]
         cfg = dict(k=20, n_noise=20, n_remesh=10)
     for case in cases:
         # the kitten (10k vertices) costs ~1.4 s per spectra set: fewer frames and draws
@@ -154,15 +156,15 @@ def _run_deformation(out: Path, frames: int, tiny: bool) -> None:
             "noise_sigma": 0.1,
             "order": 1,
             "normalization": "area",
-            "k_grid": list(D.K_GRID),
-            "metrics": list(D.METRICS),
-            "detect": D.DETECT,
+            "k_grid": list(K_GRID),
+            "metrics": list(METRICS),
+            "detect": DETECT,
             "vertices": int(len(case.V)),
             **case_cfg,
         }
         _say(f"deformation {case.name}: {len(case.V)} vertices, {n} frames")
-        res = D.run_case(case, n_frames=n, progress=None, **case_cfg)
-        doc = D.write_outputs(res, out, params, case=case)
+        res = run_case(case, n_frames=n, progress=None, **case_cfg)
+        doc = write_outputs(res, out, params, case=case)
         v = doc["verdict"]
         _say(
             f"deformation {case.name}: most responsive χ={v['most_responsive']} "

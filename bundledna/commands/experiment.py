@@ -1,6 +1,6 @@
 """``bundledna experiment NAME --out DIR``: the paper's experiments and figures.
 
-NAME is one of ``deformation`` (seed §4.1.3, Fig. 6), ``holonomy-sweep`` (the deformation SNR
+NAME is one of ``deformation`` (the paper §4.1.3, Fig. 6), ``holonomy-sweep`` (the deformation SNR
 of flat U(1) bundles as the holonomy phase around the thickened tube runs over [0, ½]),
 ``fisher`` (a Fisher-weighted combination of all bundles' eigenvalues, scored on held-out noise
 draws and remeshings), ``figures`` (Figs. 5, 7, 8, 9 and the validation table), ``retrieval``

@@ -107,7 +107,7 @@ def plot_flow(
 
 def run(args) -> int:
     from descriptors.bundles.holonomy import check_phases, holonomy_spectrum, real_chi
-    from descriptors.linalg.cholmod import Analyses
+    from descriptors.linalg.factorization import Analyses
     from descriptors.mesh.readers import display_path
 
     if args.k < 1:

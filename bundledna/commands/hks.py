@@ -185,7 +185,8 @@ def write_ply(
 
 
 def run(args) -> int:
-    from descriptors.bundles.solve import MAX_ALL_BETA, select_bundles, solve_bundles
+    from descriptors.bundles.selection import MAX_ALL_BETA, select_bundles
+    from descriptors.bundles.solve import solve_bundles
     from descriptors.signatures.heat import heat_kernel_signature
 
     ext = _check_args(args)

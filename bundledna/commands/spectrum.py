@@ -1,4 +1,4 @@
-"""``bundledna spectrum MESH``: eigenvalues of the selected bundles (DESIGN.md §6)."""
+"""``bundledna spectrum MESH``: eigenvalues of the selected bundles, as JSON (see the README)."""
 
 from __future__ import annotations
 
@@ -55,7 +55,8 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from descriptors.bundles.solve import MAX_ALL_BETA, select_bundles, solve_bundles
+    from descriptors.bundles.selection import MAX_ALL_BETA, select_bundles
+    from descriptors.bundles.solve import solve_bundles
     from descriptors.mesh.readers import display_path
 
     if args.k < 1:

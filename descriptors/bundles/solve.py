@@ -1,8 +1,9 @@
-"""The public "spectra of these bundles" call.
+"""The spectra of a prepared mesh's real line bundles.
 
-:func:`prepare` validates a mesh and builds everything shared by its bundles (topology,
-generators, FE space, trivial matrices); :func:`solve_bundles` computes the spectra of a
-selection of bundles on it; :func:`bundle_spectra` does both.
+:func:`solve_bundle` computes the eigenpairs of one bundle of a
+:class:`~descriptors.bundles.problem.BundleProblem`; :func:`solve_bundles` those of a selection
+of bundles, in worker processes when there are several; :func:`bundle_spectra` prepares a mesh
+and solves its bundles in one call.
 """
 
 from __future__ import annotations
@@ -13,85 +14,18 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
-import scipy.sparse as sp
 
 from descriptors.bundles.memory import check_memory
+from descriptors.bundles.problem import BundleProblem, prepare
+from descriptors.bundles.selection import MAX_ALL_BETA, select_bundles
 from descriptors.bundles.workers import check_workers, solve_parallel
 from descriptors.bundles.workers import fork_context as _fork_context
-from descriptors.discretization.assembly import Discretization, discretize
-from descriptors.linalg.cholmod import Analyses
-from descriptors.linalg.eigen import DENSE_LIMIT, EigenResult, eigensolve
-from descriptors.mesh.readers import display_path, read_mesh
-from descriptors.mesh.validate import MeshInfo, mesh_info, validate_and_measure, validate_mesh
-from descriptors.mesh.weld import weld_tolerance, weld_vertices
-from descriptors.topology.generators import (
-    Generators,
-    all_chis,
-    parse_chi,
-    transition_set,
-    tree_cotree,
-)
+from descriptors.linalg.eigen import DENSE_LIMIT, eigensolve
+from descriptors.linalg.factorization import Analyses
+from descriptors.linalg.result import EigenResult
+from descriptors.topology.classes import transition_set
 
 log = logging.getLogger(__name__)
-
-# "all" bundles is refused past this beta (2**12 = 4096 eigenproblems).
-MAX_ALL_BETA = 12
-
-BOUNDARY_CONDITIONS = ("neumann", "dirichlet")
-
-
-class BundleSelectionError(ValueError):
-    """A bundle selection that does not fit the mesh."""
-
-
-@dataclass(frozen=True)
-class BundleProblem:
-    """A validated mesh with everything its bundles share.
-
-    Attributes
-    ----------
-    V, F, L : arrays
-        Validated vertices, faces and edge lengths.
-    info : MeshInfo
-    generators : Generators
-    discretization : Discretization
-    boundary_condition : tuple of str
-        One of ``"neumann"``/``"dirichlet"`` per boundary loop (empty for a closed surface).
-    dirichlet_dofs : (d,) int array
-        Global nodes removed by Dirichlet conditions.
-    """
-
-    V: np.ndarray
-    F: np.ndarray
-    L: np.ndarray
-    info: MeshInfo
-    generators: Generators
-    discretization: Discretization
-    boundary_condition: tuple[str, ...]
-    dirichlet_dofs: np.ndarray
-
-    @property
-    def order(self) -> int:
-        return self.discretization.order
-
-    @property
-    def beta(self) -> int:
-        return self.generators.beta
-
-    def restrict(self, A: sp.spmatrix, B: sp.spmatrix):
-        """``A``, ``B`` without the Dirichlet nodes, and the kept nodes (None: all kept)."""
-        if not self.dirichlet_dofs.size:
-            return A, B, None
-        keep = np.setdiff1d(np.arange(self.discretization.n_dofs), self.dirichlet_dofs)
-        return A[keep][:, keep], B[keep][:, keep], keep
-
-    @property
-    def boundary_condition_label(self) -> str:
-        """``"neumann"``, ``"dirichlet"``, or the per-loop list joined by commas."""
-        bc = set(self.boundary_condition)
-        if len(bc) <= 1:
-            return next(iter(bc)) if bc else "neumann"
-        return ",".join(self.boundary_condition)
 
 
 @dataclass(frozen=True)
@@ -139,7 +73,7 @@ class Spectra:
         raise KeyError(chi)
 
     def as_dict(self, path: str | None = None) -> dict:
-        """The JSON document of ``bundledna spectrum`` (DESIGN.md §6)."""
+        """The JSON document of ``bundledna spectrum``."""
         p = self.problem
         return {
             "mesh": {"path": path, **p.info.as_dict()},
@@ -161,151 +95,6 @@ class Spectra:
         }
 
 
-def parse_boundary_condition(bc: str | Sequence[str], n_loops: int) -> tuple[str, ...]:
-    """One condition per boundary loop from ``"neumann"``, ``"dirichlet"`` or a per-loop list.
-
-    A per-loop list is a sequence or a comma-separated string in loop order (loops are
-    numbered by their smallest vertex index).
-    """
-    items = bc.split(",") if isinstance(bc, str) else list(bc)
-    items = [s.strip().lower() for s in items]
-    bad = [s for s in items if s not in BOUNDARY_CONDITIONS]
-    if bad:
-        raise ValueError(
-            f"unknown boundary condition {bad[0]!r}; choose from {', '.join(BOUNDARY_CONDITIONS)}"
-        )
-    if len(items) == 1:
-        return tuple(items * n_loops)
-    if len(items) != n_loops:
-        raise ValueError(
-            f"{len(items)} boundary conditions given for a mesh with {n_loops} boundary loops"
-        )
-    return tuple(items)
-
-
-def load_mesh(
-    path: str | os.PathLike, largest_component: bool = False, weld: float | bool | None = None
-) -> tuple[np.ndarray, np.ndarray]:
-    """Read, optionally weld, and validate a mesh file.
-
-    See :func:`descriptors.mesh.validate.validate_mesh`; ``weld`` (``True`` for the default
-    tolerance,
-    or a fraction of the bounding-box diagonal) merges coincident vertices first, see
-    :func:`descriptors.mesh.weld.weld_vertices`.
-    """
-    V, F = _read_welded(path, weld)
-    V, F, _ = validate_mesh(V, F, largest_component=largest_component)
-    return V, F
-
-
-def _read_welded(path: str | os.PathLike, weld: float | bool | None):
-    V, F = read_mesh(path)
-    if weld_tolerance(weld) is not None:
-        w = weld_vertices(V, F, weld_tolerance(weld), name=display_path(path))
-        V, F = w.V, w.F
-    return V, F
-
-
-def read_problem(
-    path: str | os.PathLike,
-    order: int = 1,
-    generators: str = "shortest",
-    bc: str | Sequence[str] = "neumann",
-    largest_component: bool = False,
-    weld: float | bool | None = None,
-) -> BundleProblem:
-    """Read a mesh file and :func:`prepare` it: ``load_mesh`` then ``prepare``, validating once.
-
-    Validation at 100k vertices costs about 0.1 s; ``load_mesh`` followed by ``prepare``
-    pays it twice.
-    """
-    V, F = _read_welded(path, weld)
-    return prepare(V, F, order, generators=generators, bc=bc, largest_component=largest_component)
-
-
-def prepare(
-    V: np.ndarray,
-    F: np.ndarray,
-    order: int = 1,
-    lengths: np.ndarray | None = None,
-    generators: str = "shortest",
-    root: int | None = None,
-    bc: str | Sequence[str] = "neumann",
-    largest_component: bool = False,
-    weld: float | bool | None = None,
-) -> BundleProblem:
-    """Validate a mesh and build what all its bundles share.
-
-    Parameters
-    ----------
-    V : (n, 3) array
-    F : (m, 3) int array
-    order : {1, 2, 3}
-        Lagrange element order.
-    lengths : (m, 3) array, optional
-        Intrinsic edge lengths (``lengths[f, i]`` opposite corner ``i``), for abstract
-        triangulations such as flat tori; default: from ``V``.
-    generators : {"shortest", "bfs"}
-        Tree–cotree variant.
-    root : int, optional
-        Base vertex of the trees on a closed surface.
-    bc : str or sequence of str
-        ``"neumann"``, ``"dirichlet"``, or one per boundary loop.
-    largest_component : bool
-        Keep the largest component instead of refusing several.
-    weld : bool or float, optional
-        Merge vertices closer than this fraction of the bounding-box diagonal first (``True``:
-        :data:`descriptors.mesh.weld.DEFAULT_WELD_TOLERANCE`); not with ``lengths``.
-
-    Returns
-    -------
-    BundleProblem
-    """
-    if weld_tolerance(weld) is not None:
-        if lengths is not None:
-            raise ValueError("weld cannot be combined with intrinsic edge lengths")
-        w = weld_vertices(V, F, weld_tolerance(weld))
-        V, F = w.V, w.F
-    V, F, L, topo, area = validate_and_measure(V, F, lengths, largest_component)
-    # validation refuses or drops all but one component
-    info = mesh_info(F, L, topo, components=1, area=area)
-    gens = tree_cotree(F, L, topo, method=generators, root=root, connected_beta=info.beta)
-    disc = discretize(F, L, order, topo, area=area)
-    bcs = parse_boundary_condition(bc, info.boundary_loops)
-    dirichlet_loops = [i for i, c in enumerate(bcs) if c == "dirichlet"]
-    ddofs = disc.boundary_dofs(dirichlet_loops) if dirichlet_loops else np.zeros(0, np.int64)
-    return BundleProblem(V, F, L, info, gens, disc, bcs, ddofs)
-
-
-def select_bundles(bundles: str | Sequence[str], beta: int, max_beta: int = MAX_ALL_BETA) -> list:
-    """χ strings for ``"all"``, ``"trivial"``, a comma-separated string or a list of χ."""
-    if isinstance(bundles, str) and bundles == "all":
-        if beta > max_beta:
-            raise BundleSelectionError(
-                f"this mesh has beta = {beta}, i.e. 2^{beta} bundles; 'all' is limited to "
-                f"beta <= {max_beta}: choose bundles explicitly (e.g. 'trivial' or a "
-                f"comma-separated list of {beta}-character 0/1 strings)"
-            )
-        return all_chis(beta)
-    if isinstance(bundles, str) and bundles == "trivial":
-        return ["0" * beta]
-    items = bundles.split(",") if isinstance(bundles, str) else list(bundles)
-    chis = []
-    for c in items:
-        c = c.strip()
-        if c == "trivial":
-            c = "0" * beta
-        try:
-            parse_chi(c, beta)
-        except ValueError as exc:
-            raise BundleSelectionError(str(exc)) from None
-        if c not in chis:
-            chis.append(c)
-    if not chis:
-        raise BundleSelectionError("no bundles selected")
-    return chis
-
-
 def default_shift(problem: BundleProblem) -> float:
     """A small negative shift on the scale of the first eigenvalues (Weyl: 4π/area)."""
     return -1e-2 * 4 * np.pi / problem.info.area
@@ -314,11 +103,11 @@ def default_shift(problem: BundleProblem) -> float:
 def generator_signs(problem: BundleProblem) -> list[np.ndarray]:
     """Gauge signs of every local node for each generator alone (one array per generator).
 
-    The gauge of :func:`descriptors.discretization.gauge.vertex_signs` gives the corner of smallest
-    index
-    of every vertex the sign +1, so the gauge of a sum of transition sets is the product of
-    their gauges, bit for bit: a bundle's signs are a product of these instead of a new
-    connected-components pass over the corners (0.1 s per bundle at 89k vertices).
+    The gauge of :func:`descriptors.discretization.transition_signs.vertex_signs` gives the
+    corner of smallest index of every vertex the sign +1, so the gauge of a sum of transition
+    sets is the product of their gauges, bit for bit: a bundle's signs are a product of these
+    instead of a new connected-components pass over the corners (0.1 s per bundle at 89k
+    vertices).
     """
     beta = problem.beta
     return [
@@ -357,7 +146,7 @@ def solve_bundle(
     """
     S = transition_set(problem.generators, chi)
     node = None if signs is None else _bundle_signs(signs, chi)
-    A, B = problem.discretization.matrices(S, signs=node)
+    A, B = problem.discretization.matrices(S, gauge=node)
     n = problem.discretization.n_dofs
     A, B, keep = problem.restrict(A, B)
     sigma = default_shift(problem) if shift is None else shift
@@ -554,7 +343,7 @@ def bundle_spectra(
 
     Examples
     --------
-    >>> from descriptors.surfaces.shapes import torus_of_revolution  # doctest: +SKIP
+    >>> from descriptors.surfaces.torus_of_revolution import torus_of_revolution  # doctest: +SKIP
     >>> V, F = torus_of_revolution(1.0, 0.4, 60, 24)  # doctest: +SKIP
     >>> s = bundle_spectra(V, F, k=10)  # doctest: +SKIP
     >>> [b.chi for b in s.bundles]  # doctest: +SKIP

@@ -14,6 +14,7 @@ from contextlib import contextmanager
 import numpy as np
 
 from descriptors.common.machine import available_cores
+from descriptors.linalg.runtime import configure_process
 
 
 class BundleWorkerError(RuntimeError):
@@ -72,68 +73,6 @@ def _die_with_parent(parent: int | None) -> None:
         os._exit(1)
 
 
-def retain_freed_memory() -> bool:
-    """Keep freed memory in this process for reuse instead of returning it to the system.
-
-    glibc serves every allocation above 32 MiB (the Krylov basis, the n x k blocks) with a
-    fresh ``mmap`` and unmaps it when freed, so each bundle pays page faults and the kernel's
-    zeroing again for the same memory: about 120,000 faults for four 89k-vertex bundles, 9 %
-    of their time (measured). Served from the heap and never trimmed, the same four bundles
-    took 49,000 faults and 8 % less time, at a lower peak (470 against 490 MiB). The heap
-    then stays at its high-water mark, which is what a process that solves bundle after bundle
-    needs anyway. Called in the command line's process and in the bundle workers, never on a
-    library user's behalf.
-
-    Returns
-    -------
-    bool
-        Whether the C library took the settings (glibc's ``mallopt``; elsewhere nothing is
-        done).
-    """
-    import ctypes
-
-    try:
-        mallopt = ctypes.CDLL(None).mallopt
-    except (OSError, AttributeError):
-        return False
-    mallopt.argtypes, mallopt.restype = (ctypes.c_int, ctypes.c_int), ctypes.c_int
-    M_TRIM_THRESHOLD, M_MMAP_MAX = -1, -4
-    # a trim threshold past any heap: 2**31 - 1 is mallopt's largest (an int)
-    return bool(mallopt(M_MMAP_MAX, 0)) and bool(mallopt(M_TRIM_THRESHOLD, 2**31 - 1))
-
-
-def skip_hugepage_advice() -> bool:
-    """Stop numpy from asking for transparent huge pages on its large arrays.
-
-    numpy advises ``MADV_HUGEPAGE`` on every array of 4 MiB or more. Where the kernel then
-    compacts memory on the fault to find a huge page (``defrag`` set to ``madvise``, the
-    common default, as on this project's machines), the first touch of a new array stalls:
-    writing the 100k-vertex sphere's Krylov basis block by block took 4 ms per 3.2 MB block
-    instead of 0.3 ms, and over five alternating whole runs of that sphere the eigensolver's
-    dense work was 0.1 s (5 %) shorter without the advice (1.80-1.95 vs 1.94-2.16 s,
-    measured). Called in the command line's process (forked workers inherit it), never on a
-    library user's behalf.
-
-    Returns
-    -------
-    bool
-        Whether numpy offered the switch (a private function, looked up defensively).
-    """
-    import numpy as np
-
-    for path in ("_core.multiarray", "core.multiarray"):
-        mod = np
-        for part in path.split("."):
-            mod = getattr(mod, part, None)
-            if mod is None:
-                break
-        switch = getattr(mod, "_set_madvise_hugepage", None) if mod is not None else None
-        if switch is not None:
-            switch(False)
-            return True
-    return False
-
-
 def _init_worker(state: dict) -> None:
     import signal
 
@@ -145,7 +84,8 @@ def _init_worker(state: dict) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     _die_with_parent(state.get("parent"))
-    retain_freed_memory()
+    # memory reuse from bundle to bundle; the BLAS stays the parent's, as the serial path has it
+    configure_process(blas=False)
     from threadpoolctl import threadpool_limits
 
     # one BLAS thread per process: several workers on few cores would oversubscribe them

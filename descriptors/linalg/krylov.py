@@ -7,9 +7,10 @@ so Rayleigh–Ritz is on the small matrix ``G[:m, :m]`` and the residual of a Ri
 off ``G`` without touching the basis. A complex Hermitian ``B`` (flat U(1) bundles) makes the
 basis complex and every transpose a conjugate transpose; the θ stay real.
 
-Where the dense work goes, and why it is shaped this way (measured at n = 100k, k = 50):
+Where the dense work goes, and why it is shaped this way (measurements: docs/benchmarks.md,
+"Why the block Krylov method is built this way"):
 
-- Each step solves one block of ``b`` right-hand sides (CHOLMOD solves blocks 2× faster per
+- Each step solves one block of ``b`` right-hand sides (CHOLMOD solves blocks faster per
   column than single vectors) and costs two sparse products with B.
 - The structural Lanczos coefficients (previous block, or the kept Ritz vectors after a
   restart) are known from ``G`` and subtracted without reading the basis; the diagonal block
@@ -23,9 +24,8 @@ Where the dense work goes, and why it is shaped this way (measured at n = 100k, 
   of the basis (half the bytes of the second read); the coefficients are found in double.
 - The basis is bounded (thick restart); converged Ritz vectors are locked at a restart, so
   the restart's basis rotation only touches the active part.
-- Every product over the n rows of the basis runs in panels of rows that fit the core's L2
-  cache: OpenBLAS's kernel for these skinny products is twice as fast on such panels as in
-  one call (see _PANEL_BYTES), which brings the coefficients' read to the memory bandwidth.
+- Every product over the n rows of the basis runs in panels of rows sized from the core's
+  caches (:mod:`descriptors.linalg.blocks`).
 """
 
 from __future__ import annotations
@@ -37,31 +37,36 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
+from descriptors.linalg.blocks import (
+    conj_t,
+    herm_dot,
+    inner,
+    panel_sizes,
+    permute_columns,
+    subtract,
+)
 from descriptors.linalg.pages import mapped_empty
 
 log = logging.getLogger(__name__)
 
-# Blocks of 4: CHOLMOD (cholespy, a simplicial factor) solves 4-16 right-hand sides at about
-# the same cost per column, 2x cheaper than one; and on the 100k sphere and the 89k genus-2
-# bundles blocks of 4 converged in fewer column solves than 6, 8, 12 or 16 (232 vs 264-352 and
-# 192 vs 216-352, with a similar basis). A block sees at most ``block`` copies of an exactly
-# repeated eigenvalue, so eigensolve retries with a wider block when a cluster fills one.
+# Blocks of 4: CHOLMOD solves 4-16 right-hand sides at about the same cost per column, and
+# blocks of 4 converged in fewer column solves than wider ones on the benchmark meshes. A
+# block sees at most ``block`` copies of an exactly repeated eigenvalue, so eigensolve retries
+# with a wider block when a cluster fills one.
 DEFAULT_BLOCK = 4
 
 # DGKS: reorthogonalize again when the pass removed more than this fraction of the norm.
 _DGKS = 0.7
-# What a pass removes along an old active column is rounding, ~1e-13 of the new vector on
-# both benchmark meshes; left in place for one step it stays as a loss of orthogonality of
-# that order, which moves the k-th Ritz value by about that times (largest θ / k-th θ). So
-# every other pass may leave the old active columns out (30 % less reading of the basis,
-# eigenvalues unchanged to 3e-15, measured) while that ratio is at most this. The locked
-# columns and the last two blocks are always in the pass. A dominant θ (the trivial bundle's
-# λ0 = 0 when it is not locked from the start) keeps every pass full until it is locked.
+# What a pass removes along an old active column is rounding; left in place for one step it
+# stays as a loss of orthogonality of that order, which moves the k-th Ritz value by about
+# that times (largest θ / k-th θ). So every other pass may leave the old active columns out
+# while that ratio is at most this. The locked columns and the last two blocks are always in
+# the pass. A dominant θ (the trivial bundle's λ0 = 0 when it is not locked from the start)
+# keeps every pass full until it is locked.
 _SKIP_RATIO = 200.0
-# After a partial pass, the next full pass sees what it left out grown by one step: 1e-12 to
-# 4e-12 of the new vector on both benchmark meshes (1e-14 without partial passes). Past this
-# bound the growth is too fast (two partial passes in a row diverged), and the passes stay
-# full for the rest of the run.
+# After a partial pass, the next full pass sees what it left out grown by one step. Past this
+# bound (relative to the new vector) the growth is too fast, and the passes stay full for the
+# rest of the run.
 _SKIP_GROWN = 1e-9
 # A pass's coefficients at most this times the column's B-norm go through the single-precision
 # basis: the product's relative error (float32, ~6e-8 per term, over at most a few hundred
@@ -69,41 +74,11 @@ _SKIP_GROWN = 1e-9
 _SHADOW = 1e-9
 # Blocks with a Gram matrix better conditioned than this skip CholQR's orthogonality check.
 _CHOLQR_COND = 50.0
-# Products over the n rows of tall blocks (the Gram–Schmidt coefficients Qᴴ W, the Gram
-# matrices of blocks, W − Q h) run in panels of rows, each panel's part of the wider operand
-# at most this many bytes. OpenBLAS runs such a product 2x slower in one call than in panels
-# that fit the core's L2 cache: Wᵀ Q for a 100k x 125 basis and 4 columns took 11.4 ms in one
-# call, 5.2-5.3 ms in panels of 1024-1536 rows and 11 ms again in panels of 2048 (1.5 vs
-# 2 MB); for 90 columns 7.3 ms against 3.5-3.7 ms in panels of 1024-2048 rows (one thread,
-# measured). W − Q h, the other way round (n rows out), also slows down past 2048 rows per
-# panel: for 100 columns in single precision 5.0 ms in panels of 2048 rows, 8.4 ms in panels
-# of 3072, 10.8 ms in one call; for 87 columns in double precision 8.4 against 16.4 ms; for 8
-# columns 0.49 ms in panels of 2048 rows against 1.0 ms in one call. With 8 columns on the
-# narrow side (a complex block's paired rows) the panels are half as tall: Wᵀ Q for 40k x 100
-# took 3.6 ms in panels of at most 1024 rows, 5.6 ms in panels of 1310 or more.
-_PANEL_BYTES = 1 << 20
-_SUBTRACT_ROWS = 2048
-# From this many basis columns on, W − Q h runs as one matrix-vector product per column of W
-# and panel (the panel stays in cache for the next): 4.0 against 5.0 ms for 100 columns in
-# single precision, 7.2 against 8.4 ms for 87 in double; for 8 to 20 columns the calls cost
-# more than they save (0.9-1.2 against 0.4-0.6 ms, measured). A complex basis gains from a
-# quarter of this on: 1.4 against 2.2 ms for 30 columns in single precision at n = 20k. A
-# basis part of at most _GEMV_BYTES stays in the last-level cache, where one product per
-# panel is the faster again: 0.45 against 0.80 ms for 100 columns in single precision at
-# n = 20k (8 MB), but 2.2 against 1.7-1.9 ms for 90 in double (14 MB).
-_GEMV_WIDTH = 64
-_GEMV_BYTES = 12 << 20
-# Rows per block of the restart's in-place rotation: the block's product fits in cache.
-_ROTATE_ROWS = 512
-
-
-# The worst wanted Ritz residual, relative to its tolerance, fell by at most 7x per step on
-# the benchmark meshes (from 3e10-4e10 to below 1 over 30-44 steps). Assuming at most this
-# factor per step, a Rayleigh–Ritz step is skipped while no pair can have converged since the
-# last one (restarts never skip it): 14 small eigenproblems instead of 45 on the 100k sphere,
-# 10 instead of 31 on the 20k torus, in the same steps.
+# The worst wanted Ritz residual, relative to its tolerance, fell by far less than this per
+# step on the benchmark meshes. Assuming at most this factor per step, a Rayleigh–Ritz step is
+# skipped while no pair can have converged since the last one (restarts never skip it).
 _RR_DECAY = 100.0
-# LAPACK's triangular inverse, without solve_triangular's checks (0.2 ms a call at b = 4)
+# LAPACK's triangular inverse, without solve_triangular's checks (costly at this size)
 _TRTRI = {"d": sla.lapack.dtrtri, "D": sla.lapack.ztrtri}
 
 
@@ -111,144 +86,21 @@ class KrylovError(RuntimeError):
     """The block Krylov–Schur iteration did not converge."""
 
 
-def conj_t(X: np.ndarray) -> np.ndarray:
-    """The conjugate transpose (a view for real arrays)."""
-    return X.conj().T if np.iscomplexobj(X) else X.T
-
-
-def _panel_rows(width: int, itemsize: int, most: int = 4096, narrow: int = 4) -> int:
-    """Rows per BLAS call in a product over panels of rows of tall blocks (see _PANEL_BYTES):
-    ``width`` columns of ``itemsize`` bytes in the wider operand, ``narrow`` in the other."""
-    rows = _PANEL_BYTES * 4 // max(1, width * itemsize * max(4, narrow))
-    return int(min(most, max(256, rows)))
-
-
-def tall_dot(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
-    """``Xᴴ Y`` for tall blocks (n rows), summed over panels of rows (see _PANEL_BYTES)."""
-    n = X.shape[0]
-    w = sorted((X.shape[1], Y.shape[1]))
-    rows = _panel_rows(w[1], max(X.itemsize, Y.itemsize), narrow=w[0])
-    if n <= 2 * rows:
-        return conj_t(X) @ Y
-    out = conj_t(X[:rows]) @ Y[:rows]
-    for r0 in range(rows, n, rows):
-        out += conj_t(X[r0 : r0 + rows]) @ Y[r0 : r0 + rows]
-    return out
-
-
-def _paired_rows(W: np.ndarray) -> np.ndarray:
-    """For a complex (n, b) block, the real (2n, 2b) block whose product with the real view
-    of a complex basis gives ``Qᴴ W``: rows 2i and 2i + 1 hold (Re w, Im w) and (Im w, −Re w)
-    of row i, column by column."""
-    n, b = W.shape
-    Wv = np.ascontiguousarray(W, dtype=np.complex128).view(np.float64)
-    Wr = np.empty((n, 2, 2 * b))
-    Wr[:, 0, :] = Wv
-    Wr[:, 1, 0::2] = Wv[:, 1::2]
-    np.negative(Wv[:, 0::2], out=Wr[:, 1, 1::2])
-    return Wr.reshape(2 * n, 2 * b)
-
-
-def _inner(Q: np.ndarray, W: np.ndarray) -> np.ndarray:
-    """``Qᴴ W`` for an F-ordered basis block and a C-ordered block of a few columns.
-
-    Written as ``(Wᴴ Q)ᴴ``: OpenBLAS streams the basis 1.4× faster in that form (9.4 vs
-    13.0 ms at n = 100k, 120 x 4, one thread, measured), and the conjugates are of the
-    small blocks only. A complex basis goes through a real product on its real view
-    (rows Re, Im of each row), against _paired_rows(W): OpenBLAS's real kernel on panels
-    takes 2.5 ms plus 0.6 ms to pair the rows, its complex one 6.2 ms (n = 20k, 100 x 4,
-    measured).
-    """
-    if Q.dtype == np.complex128 and Q.T.flags.c_contiguous:
-        P = tall_dot(_paired_rows(W), Q.T.view(np.float64).T)
-        return (P[0::2] + 1j * P[1::2]).T
-    return conj_t(tall_dot(W, Q))
-
-
-def _real_view(X: np.ndarray) -> np.ndarray | None:
-    """A C-ordered complex (n, b) block as (n, 2b) reals (columns re, im, re, ...), no copy."""
-    if X.ndim == 2 and X.dtype == np.complex128 and X.flags.c_contiguous:
-        return X.view(np.float64)
-    return None
-
-
-def herm_dot(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
-    """``Xᴴ Y`` for two blocks of a few columns.
-
-    Two C-ordered complex blocks go through one real GEMM on their real views, which needs
-    no conjugated copy of ``X`` (0.14 vs 0.19 ms at n = 20k, b = 4, measured).
-    """
-    Xv, Yv = _real_view(X), _real_view(Y)
-    if Xv is None or Yv is None:
-        return tall_dot(X, Y)
-    P = tall_dot(Xv, Yv).reshape(X.shape[1], 2, Y.shape[1], 2)
-    M = np.empty((X.shape[1], Y.shape[1]), dtype=np.complex128)
-    M.real = P[:, 0, :, 0] + P[:, 1, :, 1]
-    M.imag = P[:, 0, :, 1] - P[:, 1, :, 0]
-    return M
-
-
-def column_dots(W: np.ndarray, V: np.ndarray) -> np.ndarray:
-    """``Re(wᴴ v)`` for each pair of columns of ``W`` and ``V`` (squared norms for W = V)."""
-    if np.iscomplexobj(W) or np.iscomplexobj(V):
-        Wv, Vv = _real_view(W), _real_view(V)
-        if Wv is not None and Vv is not None:
-            # Re(wᴴ v) sums the products of the real and of the imaginary parts: adjacent
-            # columns of the real views (2x faster than the strided .real and .imag)
-            return np.einsum("ij,ij->j", Wv, Vv).reshape(-1, 2).sum(axis=1)
-        W, V = np.asarray(W, dtype=np.complex128), np.asarray(V, dtype=np.complex128)
-        return np.einsum("ij,ij->j", W.real, V.real) + np.einsum("ij,ij->j", W.imag, V.imag)
-    return np.einsum("ij,ij->j", W, V)
-
-
-def permute_columns(X: np.ndarray, order: np.ndarray) -> np.ndarray:
-    """``X[:, order]`` for a permutation ``order``, in place: only the columns that move are
-    copied (none, or a few swapped neighbours, after sorting eigenvalues that were nearly
-    sorted), where ``X[:, order]`` would copy all of X (40 MB at n = 100k, k = 50)."""
-    moved = np.flatnonzero(order != np.arange(X.shape[1]))
-    if moved.size:
-        X[:, moved] = X[:, order[moved]]
-    return X
-
-
-def _subtract(W: np.ndarray, Q: np.ndarray, h: np.ndarray) -> None:
-    """``W −= Q h`` in place, panel by panel of rows (see _PANEL_BYTES and _GEMV_WIDTH)."""
-    n, b = W.shape
-    if Q.shape[1] == 0:
-        return
-    rows = _panel_rows(Q.shape[1], Q.itemsize, most=_SUBTRACT_ROWS)
-    h = h.astype(Q.dtype, copy=False)
-    wide = Q.shape[1] >= (_GEMV_WIDTH // 4 if np.iscomplexobj(Q) else _GEMV_WIDTH)
-    if not wide or n * Q.shape[1] * Q.itemsize <= _GEMV_BYTES:
-        for r0 in range(0, n, rows):
-            W[r0 : r0 + rows] -= Q[r0 : r0 + rows] @ h
-        return
-    hF = np.asfortranarray(h)
-    buf = np.empty((min(n, rows), b), dtype=Q.dtype)
-    for r0 in range(0, n, rows):
-        P = Q[r0 : r0 + rows]
-        out = buf[: P.shape[0]]
-        for c in range(b):
-            np.matmul(P, hF[:, c], out=out[:, c])
-        W[r0 : r0 + rows] -= out
-
-
 def _remove(
     W: np.ndarray, Q: np.ndarray, Q32: np.ndarray, h: np.ndarray, norms: np.ndarray
 ) -> None:
     """``W −= Q h`` for rounding-sized ``h``, through the single-precision copy of the basis.
 
-    ``h`` is what a Gram–Schmidt pass found along the basis, 3e-12 to 5e-11 of the columns'
-    B-norms ``norms`` on the 100k sphere: the product then needs only about 1e-6 relative
-    accuracy to leave ``W`` exact to double precision, and reading the basis in single
-    precision halves the pass's second read (5.1 vs 9.9 ms at n = 100k, 110 columns,
-    measured). Larger ``h`` (a start block, a deflated direction) goes through the
+    ``h`` is what a Gram–Schmidt pass found along the basis, some 1e-11 of the columns'
+    B-norms ``norms``: the product then needs only about 1e-6 relative accuracy to leave ``W``
+    exact to double precision, and reading the basis in single precision halves the pass's
+    second read. Larger ``h`` (a start block, a deflated direction) goes through the
     double-precision basis.
     """
     if np.abs(h).max(initial=0.0) <= _SHADOW * norms.min(initial=np.inf):
-        _subtract(W, Q32, h)
+        subtract(W, Q32, h)
     else:
-        _subtract(W, Q, h)
+        subtract(W, Q, h)
 
 
 def _chol_qr(
@@ -312,12 +164,12 @@ def _chol_qr(
     Rk = (sq[:, None] * conj_t(U[:, keep])) * d[None, :]
     # dividing by small singular values amplified what was left along Q
     for _ in range(2):
-        Wk -= Q @ _inner(Q, B @ Wk)
+        Wk -= Q @ inner(Q, B @ Wk)
     Wk, BWk, R1 = _chol_qr(Wk, B @ Wk, B, Q, rng)
     Z = _random((W.shape[0], b - Wk.shape[1]), rng, W.dtype)
     basis = np.hstack([Q, Wk])
     for _ in range(2):
-        Z -= basis @ _inner(basis, B @ Z)
+        Z -= basis @ inner(basis, B @ Z)
     Zn, BZn, _ = _chol_qr(Z, B @ Z, B, basis, rng)
     Wn = np.ascontiguousarray(np.hstack([Wk, Zn]))
     BWn = np.ascontiguousarray(np.hstack([BWk, BZn]))
@@ -331,15 +183,15 @@ def _chol_qr(
 def _rotate(Q: np.ndarray, Q32: np.ndarray, lo: int, hi: int, Y: np.ndarray) -> None:
     """``Q[:, lo:lo + m] = Q[:, lo:hi] Y`` in place, and the same in the single-precision copy.
 
-    Row block by row block, each product taken before its rows are overwritten: no n x m
-    temporary (66 MB at n = 100k, and fresh pages to fault in at the first restart) and no
-    second pass to copy it back, at the GEMM's speed (73.8 vs 77.9 ms at n = 100k, 112 x 83,
-    measured).
+    Row block by row block (:attr:`~descriptors.linalg.blocks.PanelSizes.rotate_rows`), each
+    product taken before its rows are overwritten: no n x m temporary (and its fresh pages to
+    fault in at the first restart) and no second pass to copy it back, at the GEMM's speed.
     """
     Yf = np.asfortranarray(Y)
     m, n = Y.shape[1], Q.shape[0]
-    for r0 in range(0, n, _ROTATE_ROWS):
-        r1 = min(n, r0 + _ROTATE_ROWS)
+    step = panel_sizes().rotate_rows
+    for r0 in range(0, n, step):
+        r1 = min(n, r0 + step)
         part = Q[r0:r1, lo:hi] @ Yf
         Q[r0:r1, lo : lo + m] = part
         Q32[r0:r1, lo : lo + m] = part
@@ -349,8 +201,8 @@ def _reuse(buf: np.ndarray, shape: tuple[int, int], dtype) -> np.ndarray:
     """An uninitialized C-ordered array in the memory of the contiguous ``buf`` when it fits.
 
     The Ritz vectors are built when the single-precision basis is no longer needed: in its
-    memory they need no fresh pages (10,000 page faults at n = 100k, k = 50, each costing
-    microseconds on a virtual machine) and add nothing to the peak.
+    memory they need no fresh pages (each page fault costs microseconds on a virtual machine)
+    and add nothing to the peak.
     """
     nbytes = int(np.prod(shape)) * np.dtype(dtype).itemsize
     flat = buf.reshape(-1, order="A") if buf.flags.forc else None
@@ -429,8 +281,8 @@ def block_krylov_schur(
         if np.iscomplexobj(X0) and dtype == np.float64:
             raise ValueError("a complex warm start for a real problem")
         # All k previous eigenvectors as the start would make every block k columns wide
-        # (measured 3x slower than a cold start); their random combinations carry the
-        # information in a block of the usual width.
+        # (slower than a cold start); their random combinations carry the information in a
+        # block of the usual width.
         m = max(1, b // 2)
         start[:, :m] = X0 @ rng.standard_normal((X0.shape[1], m))
     if ncv is None:
@@ -456,7 +308,7 @@ def block_krylov_schur(
         Q32[:, :nl] = X_l
         G[:nl, :nl] = np.diag(theta_l)
         for _ in range(2):
-            start -= Q[:, :nl] @ _inner(Q[:, :nl], B @ start)
+            start -= Q[:, :nl] @ inner(Q[:, :nl], B @ start)
     Wn, BQp, _ = _chol_qr(start, B @ start, B, Q[:, :nl], rng)
     Q[:, nl : nl + b] = Wn
     Q32[:, nl : nl + b] = Wn
@@ -477,7 +329,7 @@ def block_krylov_schur(
         alpha = 0.5 * (alpha + conj_t(alpha))
         G[loc0:ndone, ndone:nq] = conj_t(G[ndone:nq, loc0:ndone])
         G[ndone:nq, ndone:nq] = alpha
-        _subtract(W, Q[:, loc0:nq], G[loc0:nq, ndone:nq])
+        subtract(W, Q[:, loc0:nq], G[loc0:nq, ndone:nq])
         # Rounding left along the basis: one CGS pass, a second one if DGKS asks. Every other
         # step the first pass leaves out the older active columns (see _SKIP_RATIO).
         partial = steps % 2 == 0 and loc0 > nl and ratio <= _SKIP_RATIO and partial_ok
@@ -487,13 +339,13 @@ def block_krylov_schur(
             before = np.diag(M).real
             if it == 0 and partial:
                 h = np.zeros((nq, bs), dtype=dtype)
-                h[:nl] = _inner(Q[:, :nl], BW)
-                h[loc0:nq] = _inner(Q[:, loc0:nq], BW)
+                h[:nl] = inner(Q[:, :nl], BW)
+                h[loc0:nq] = inner(Q[:, loc0:nq], BW)
                 norms = np.sqrt(np.maximum(before, 0.0))
                 _remove(W, Q[:, :nl], Q32[:, :nl], h[:nl], norms)
                 _remove(W, Q[:, loc0:nq], Q32[:, loc0:nq], h[loc0:nq], norms)
             else:
-                h = _inner(Q[:, :nq], BW)
+                h = inner(Q[:, :nq], BW)
                 if it == 0 and was_partial and loc0 > nl:
                     # what the last partial pass left out, grown by one step
                     grown = np.abs(h[nl:loc0]).max() / np.sqrt(max(before.min(), 1e-300))

@@ -1,20 +1,16 @@
 """Large workspace arrays whose memory is mapped when they are allocated.
 
-A new array's pages are mapped by the kernel one 4 KiB page at a time, on first write. On a
-virtual machine each such fault costs microseconds (2.5–3.3 µs measured): writing the
-100k-vertex sphere's Krylov basis and its single-precision copy (160 MB) column block by
-column block took 115–160 ms more the first time than the second, and the faults land in the
-middle of the solver's memory-bound work. Asking the kernel to map the whole range in one call
-(``MADV_POPULATE_WRITE``, Linux 5.14) took 62–90 ms for the same 160 MB, and in whole runs
-of that sphere the eigensolver's work besides its factorization and solves went from 1.635
-to 1.570 s (median of 8 alternating runs, measured).
+A new array's pages are mapped by the kernel one 4 KiB page at a time, on first write; on a
+virtual machine each such fault costs microseconds, and the faults land in the middle of the
+solver's memory-bound work. Asking the kernel to map the whole range in one call
+(``MADV_POPULATE_WRITE``, Linux 5.14) is cheaper. This advice concerns the array's own fresh
+memory only; it changes no process-wide setting.
 
-Huge pages were measured too and are not asked for: populated with ``MADV_HUGEPAGE`` the
-160 MB took 17–26 ms in a small test process, but in the whole run they cut the page faults
-from 115k to 83k while the kernel's time rose from 0.34 to 0.45 s; left to fault lazily they
-stalled on compaction (40–215 ms), which is why the command line turns numpy's own advice off
-(:func:`descriptors.bundles.workers.skip_hugepage_advice`). Elsewhere, or on older kernels, the
-arrays are plain ``numpy.empty`` arrays.
+Huge pages are not asked for: populated they cost the kernel more time over a whole run than
+the faults they save, and left to fault lazily they stall on compaction, which is why
+:func:`descriptors.linalg.runtime.configure_process` turns numpy's own advice off. Elsewhere,
+or on older kernels, the arrays are plain ``numpy.empty`` arrays. Measurements:
+docs/benchmarks.md.
 """
 
 from __future__ import annotations

@@ -1,9 +1,10 @@
-"""Validating and measuring triangle meshes (files are read by :mod:`descriptors.mesh.readers`).
+"""Validating triangle meshes (files are read by :mod:`descriptors.mesh.readers`).
 
 Everything downstream trusts the arrays :func:`validate_mesh` hands out: ``V`` is an ``(n, 3)``
 float64 array of finite coordinates, ``F`` an ``(m, 3)`` int64 array of distinct in-range vertex
 indices of faces with positive area, every vertex is referenced, and the surface is a connected
-edge- and vertex-manifold.
+edge- and vertex-manifold. :func:`mesh_info` then gives the counts and invariants of such a
+mesh; the measurements the checks use are in :mod:`descriptors.mesh.measure`.
 """
 
 from __future__ import annotations
@@ -15,7 +16,10 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from descriptors.topology.generators import (
+from descriptors.mesh.errors import MeshError
+from descriptors.mesh.measure import face_areas_from_lengths, heron, smallest_angle, sorted_rows
+from descriptors.mesh.weld import coincident_vertices
+from descriptors.topology.edges import (
     EdgeTopology,
     boundary_loops,
     csr_from_sorted,
@@ -33,10 +37,6 @@ DEGENERATE_AREA = 1e-14
 # warning names the worst one (P1 stiffness entries grow like cot θ, but the factorization of
 # A − σB stays accurate: tests/robustness/test_meshes.py checks residuals on a 0.006° sliver).
 SLIVER_ANGLE_DEGREES = 1.0
-
-
-class MeshError(ValueError):
-    """A mesh the mathematics cannot take, with a one-line message naming the problem."""
 
 
 @dataclass(frozen=True)
@@ -58,7 +58,7 @@ class MeshInfo:
     area: float
 
     def as_dict(self) -> dict:
-        """The JSON form used by the command line (DESIGN.md §6)."""
+        """The JSON form: the ``mesh`` object of the command line's JSON output."""
         return {
             "vertices": self.vertices,
             "faces": self.faces,
@@ -106,7 +106,7 @@ def validate_mesh(
         Cleaned arrays (``lengths`` stays ``None`` when not given).
     V, F, L, topo
         With ``return_topology``: ``L`` the edge lengths used, ``topo`` the
-        :class:`~descriptors.topology.generators.EdgeTopology` of ``F``.
+        :class:`~descriptors.topology.edges.EdgeTopology` of ``F``.
 
     Raises
     ------
@@ -175,7 +175,7 @@ def validate_and_measure(
     nv = len(V)
     if nv**3 < 2**62:
         # one integer per vertex triple: a plain sort finds repeats several times faster
-        first, second, third = _sorted_rows(F)
+        first, second, third = sorted_rows(F)
         key = np.sort((first * nv + second) * nv + third)
         repeated = bool((key[1:] == key[:-1]).any())
     else:
@@ -246,8 +246,8 @@ def validate_and_measure(
             raise MeshError(f"lengths must have shape {F.shape}, got {L.shape}")
         if not np.isfinite(L).all() or (L <= 0).any():
             raise MeshError("edge lengths must be finite and positive")
-    small, mid, large = _sorted_rows(L)
-    area = _heron(large, mid, small)
+    small, mid, large = sorted_rows(L)
+    area = heron(large, mid, small)
     if lengths is None:
         # np.ptp(V, axis=0) column by column: the same numbers, several times faster
         scale = (np.array([np.ptp(V[:, i]) for i in range(3)]) ** 2).sum()
@@ -259,7 +259,7 @@ def validate_and_measure(
         raise MeshError(
             f"face {f} {F[f].tolist()} has zero area ({degenerate.size} degenerate faces)"
         )
-    angle = np.degrees(_smallest_angle(small, mid, large))
+    angle = np.degrees(smallest_angle(small, mid, large))
     thin = np.flatnonzero(angle < SLIVER_ANGLE_DEGREES)
     if thin.size:
         f = int(thin[np.argmin(angle[thin])])
@@ -276,8 +276,6 @@ def validate_and_measure(
 
 def _weld_hint(V: np.ndarray, F: np.ndarray, lengths: np.ndarray | None) -> str:
     """The advice of the several-components error: weld when vertices coincide."""
-    from descriptors.mesh.weld import coincident_vertices
-
     advice = "pass --largest-component (largest_component=True) to keep the largest one"
     # a soup or seam-split mesh falls apart only because its copies of a vertex are separate
     n = 0 if lengths is not None else coincident_vertices(V, F)
@@ -397,80 +395,6 @@ def _one_fan_each(F: np.ndarray, topo: EdgeTopology) -> bool:
     return int(np.count_nonzero(label == x)) == nv
 
 
-def edge_graph(V: np.ndarray, F: np.ndarray) -> sp.csr_matrix:
-    """Symmetric vertex graph of the mesh edges, weighted by edge length (for graph distances).
-
-    Parameters
-    ----------
-    V : (n, 3) float array
-    F : (m, 3) int array
-
-    Returns
-    -------
-    (n, n) sparse CSR matrix
-    """
-    E = np.unique(
-        np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0
-    )
-    w = np.linalg.norm(V[E[:, 0]] - V[E[:, 1]], axis=1)
-    n = len(V)
-    G = sp.coo_matrix((w, (E[:, 0], E[:, 1])), shape=(n, n))
-    return (G + G.T).tocsr()
-
-
-def edge_lengths(V: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """Edge lengths per face, ``L[f, i]`` = length of the edge opposite corner ``i``.
-
-    Returns
-    -------
-    (m, 3) float64 array
-    """
-    P = V[F]
-    return np.linalg.norm(P[:, [2, 0, 1]] - P[:, [1, 2, 0]], axis=2)
-
-
-def _sorted_rows(L: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Columns of ``np.sort(L, axis=1)`` (smallest, middle, largest), by a sorting network.
-
-    ``L`` is an ``(m, 3)`` array of lengths, or of vertex indices.
-
-    The values are those of the sort, found with a few elementwise minima and maxima instead
-    of a sort per row.
-    """
-    a, b, c = L[:, 0], L[:, 1], L[:, 2]
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    small = np.minimum(lo, c)
-    rest = np.maximum(lo, c)
-    return small, np.minimum(rest, hi), np.maximum(rest, hi)
-
-
-def _smallest_angle(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """The angle opposite ``a`` of triangles with sides ``a <= b <= c``."""
-    num = np.maximum((a - b + c) * (a + b - c), 0.0)
-    return 2.0 * np.arcsin(np.minimum(1.0, np.sqrt(num / (4.0 * b * c))))
-
-
-def _heron(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Areas of triangles with sides ``a >= b >= c`` (Heron's formula in its stable form)."""
-    q = (a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c))
-    return 0.25 * np.sqrt(np.maximum(q, 0.0))
-
-
-def min_angles(L: np.ndarray) -> np.ndarray:
-    """Smallest angle of each face in radians, from edge lengths ``(m, 3)``.
-
-    The smallest angle is opposite the shortest edge: ``sin(θ/2)`` from the half-angle formula
-    is accurate for slivers, where the law of cosines loses all digits.
-    """
-    return _smallest_angle(*_sorted_rows(L))
-
-
-def face_areas_from_lengths(L: np.ndarray) -> np.ndarray:
-    """Triangle areas from edge lengths (Heron's formula in its stable, sorted form)."""
-    small, mid, large = _sorted_rows(L)
-    return _heron(large, mid, small)
-
-
 def mesh_info(
     F: np.ndarray,
     L: np.ndarray,
@@ -486,13 +410,14 @@ def mesh_info(
     F : (m, 3) int array
         Faces of a validated mesh.
     L : (m, 3) array
-        Edge lengths (from :func:`edge_lengths` or intrinsic).
+        Edge lengths (from :func:`~descriptors.mesh.measure.edge_lengths` or intrinsic).
     topo : EdgeTopology, optional
         Edges of ``F``, when already computed.
     components : int, optional
         Number of connected components, when already known (1 after :func:`validate_mesh`).
     area : (m,) array, optional
-        Face areas from ``L`` (:func:`face_areas_from_lengths`), when already computed.
+        Face areas from ``L`` (:func:`~descriptors.mesh.measure.face_areas_from_lengths`), when
+        already computed.
     """
     if topo is None:
         topo = edge_topology(F)

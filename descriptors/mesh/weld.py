@@ -30,6 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from descriptors.mesh.errors import MeshError
+
 log = logging.getLogger(__name__)
 
 DEFAULT_WELD_TOLERANCE = 1e-6
@@ -118,10 +120,6 @@ def weld_tolerance(value: object) -> float | None:
 
 def _checked(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Arrays in the expected form, plus the mask of referenced vertices; raises MeshError."""
-    from descriptors.mesh.validate import (
-        MeshError,  # not at the top: the command line imports this module early
-    )
-
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F)
     if V.ndim != 2 or V.shape[1] != 3:
@@ -182,7 +180,7 @@ def weld_vertices(
     V : (n, 3) array
         Vertex positions (finite for every referenced vertex).
     F : (m, 3) int array
-        Triangles, indices in range (what :func:`descriptors.mesh.validate.read_mesh` returns).
+        Triangles, indices in range (what :func:`descriptors.mesh.readers.read_mesh` returns).
     tolerance : float
         Fraction of the bounding-box diagonal of the referenced vertices; see
         :data:`DEFAULT_WELD_TOLERANCE`. Vertices within it of each other are merged,
@@ -231,8 +229,6 @@ def weld_vertices(
         distance=distance,
     )
     if len(result.F) == 0:
-        from descriptors.mesh.validate import MeshError
-
         raise MeshError(
             f"{name + ': ' if name else ''}welding at tolerance {tol:g} collapsed every face"
         )
@@ -249,8 +245,6 @@ def coincident_vertices(
     split (a soup, UV seams) has many; a mesh of genuinely separate parts usually has none.
     Returns 0 for arrays welding could not take (they are reported elsewhere).
     """
-    from descriptors.mesh.validate import MeshError
-
     try:
         V, F, used = _checked(V, F)
     except MeshError:

@@ -1,4 +1,4 @@
-"""Heat kernel signatures on real line bundles (DESIGN.md §4, seed §4.1.4).
+"""Heat kernel signatures on real line bundles (the paper §4.1.4).
 
 For a bundle ξ with B-orthonormal eigenpairs (λ_k, f_k),
 

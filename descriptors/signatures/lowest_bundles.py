@@ -47,10 +47,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from descriptors.bundles.solve import BundleProblem, Spectra, generator_signs, solve_bundle
+from descriptors.bundles.problem import BundleProblem
+from descriptors.bundles.solve import Spectra, generator_signs, solve_bundle
+from descriptors.signatures.geometry_aware import independent_subset
 from descriptors.signatures.shape_dna import DescriptorParams, ShapeDNA, shape_dna
-from descriptors.signatures.zero_sets import independent_subset
-from descriptors.topology.generators import parse_chi
+from descriptors.topology.classes import parse_chi
 
 
 @dataclass(frozen=True)
@@ -216,7 +217,7 @@ def lowest_bundles(
     Parameters
     ----------
     problem : BundleProblem
-        A prepared mesh (:func:`descriptors.bundles.solve.prepare`) with β ≥ 1.
+        A prepared mesh (:func:`descriptors.bundles.problem.prepare`) with β ≥ 1.
     m : int
         Bundles wanted; at most 2^β − 1 (all nontrivial bundles) are returned.
     width : int, optional

@@ -31,7 +31,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from descriptors.bundles.solve import Spectra
-from descriptors.topology.generators import all_chis
+from descriptors.topology.classes import all_chis
 
 FORMS = ("trivial", "labelled", "pooled", "ranked")
 NORMALIZATIONS = ("area", "weyl", "none")

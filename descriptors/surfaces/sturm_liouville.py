@@ -1,4 +1,4 @@
-"""One-dimensional Sturm–Liouville reference for surfaces of revolution (seed paper §4.2.2).
+"""One-dimensional Sturm–Liouville reference for surfaces of revolution (the paper §4.2.2).
 
 A surface of revolution with arc-length parametrized profile ``(x(t), z(t))``, ``t ∈ [0, L]``,
 has the metric ``dt² + w(t)² dφ²`` with ``w = x``. Separating ``f = e^{iβφ} u(t)`` in the

@@ -12,14 +12,11 @@ from pathlib import Path
 import numpy as np
 import scipy.spatial
 
+from descriptors.mesh.errors import MeshError
+from descriptors.mesh.measure import edge_lengths, face_areas_from_lengths
 from descriptors.mesh.readers import read_mesh
-from descriptors.mesh.validate import (
-    DEGENERATE_AREA,
-    MeshError,
-    edge_lengths,
-    face_areas_from_lengths,
-    validate_mesh,
-)
+from descriptors.mesh.validate import DEGENERATE_AREA, validate_mesh
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 
 log = logging.getLogger(__name__)
 
@@ -29,7 +26,7 @@ SYNTHETIC = ("sphere", "torus", "genus2")
 def fibonacci_sphere(n: int) -> tuple[np.ndarray, np.ndarray]:
     """Unit sphere through ``n`` Fibonacci-lattice points (convex hull), any vertex count.
 
-    The icosphere of descriptors.surfaces.shapes only has ``10·4^j + 2`` vertices (40962, 163842),
+    The icosphere of descriptors.surfaces.sphere only has ``10·4^j + 2`` vertices (40962, 163842),
     which does not hit 100k or 200k.
     """
     i = np.arange(n) + 0.5
@@ -45,8 +42,6 @@ def fibonacci_sphere(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _torus(n: int) -> tuple[np.ndarray, np.ndarray]:
-    from descriptors.surfaces.shapes import torus_of_revolution
-
     # R/r = 2.5: aspect nu/nv = 2.5 gives near-equilateral-ish quads.
     nv = max(3, int(round(np.sqrt(n / 2.5))))
     nu = max(3, int(round(n / nv)))
@@ -68,7 +63,9 @@ def _unstick(V: np.ndarray, F: np.ndarray) -> np.ndarray:
 
 
 def _genus2(n: int) -> tuple[np.ndarray, np.ndarray]:
-    from descriptors.surfaces.shapes import genus_surface
+    # here, not at the top: the timed workers import this module (load_cached), and
+    # genus_surface brings scikit-image, which would add to every LaPy run's start-up
+    from descriptors.surfaces.genus_surface import genus_surface
 
     # measured: ~4.3·2·res² vertices for genus 2
     res = int(round(np.sqrt(n / (2 * 4.35))))

@@ -1,11 +1,11 @@
-"""Reading and :func:`descriptors.bundles.solve.prepare`, phase by phase, next to LaPy's OFF reader.
+"""Reading and :func:`descriptors.spectra.prepare`, phase by phase, next to LaPy's OFF reader.
 
 Run ``python -m experiments.bench.phases [--reps 3] [--out DIR] [--json PATH]``. The meshes are
 the 100k-vertex Fibonacci sphere and the 89k-vertex genus-2 surface (``eight.off`` from the
-shared meshes upsampled twice; the synthetic genus-2 surface when that file is absent), each
+real meshes upsampled twice; the synthetic genus-2 surface when that file is absent), each
 written once as OFF and OBJ by libigl. Every phase runs ``--reps`` times in this process and
 the median is reported; set ``OPENBLAS_NUM_THREADS=1`` for numbers comparable with the
-benchmark (the driver in :mod:`experiments.bench.run` does).
+benchmark (:func:`experiments.bench.runner.run_task` does).
 """
 
 from __future__ import annotations
@@ -20,23 +20,20 @@ from pathlib import Path
 
 import numpy as np
 
+from descriptors.bundles.problem import load_mesh, prepare
+from descriptors.discretization.assembly import discretize
+from descriptors.mesh.readers import read_mesh
+from descriptors.mesh.validate import mesh_info, validate_and_measure
+from descriptors.topology.generators import tree_cotree
 from experiments.bench.meshes import fibonacci_sphere, synthetic
-
-
-def _shared_meshes() -> Path | None:
-    """The shared mesh folder (``shared/data/meshes`` next to a parent of this checkout)."""
-    for parent in Path(__file__).resolve().parents:
-        if (parent / "shared" / "data" / "meshes").is_dir():
-            return parent / "shared" / "data" / "meshes"
-    return None
+from experiments.data import MESHES
 
 
 def _genus2() -> tuple[np.ndarray, np.ndarray]:
     import igl
 
-    shared = _shared_meshes()
-    eight = shared / "eight.off" if shared else None
-    if eight is None or not eight.exists():
+    eight = MESHES / "eight.off"
+    if not eight.exists():
         return synthetic("genus2", 89000)
     V, F = igl.read_triangle_mesh(str(eight))
     return igl.upsample(V, F, 2)
@@ -58,62 +55,53 @@ def write_meshes(folder: Path) -> dict[str, dict[str, Path]]:
     return out
 
 
-# CPU seconds of each run, next to the wall-clock ones: on shared cores the wall clock also
-# counts time spent waiting for a core.
-CPU: dict[str, float] = {}
-
-
-def _median_time(fn, reps: int, label: str = "") -> tuple[float, object]:
-    times, cpu, result = [], [], None
+def _median_time(fn, reps: int, label: str, cpu: dict[str, float]) -> tuple[float, object]:
+    """Median wall seconds of ``reps`` calls and the last result; the median CPU seconds go to
+    ``cpu[label]`` (on shared cores the wall clock also counts time spent waiting for a core)."""
+    times, cpus, result = [], [], None
     for _ in range(reps):
         t0, c0 = time.perf_counter(), time.process_time()
         result = fn()
         times.append(time.perf_counter() - t0)
-        cpu.append(time.process_time() - c0)
-    if label:
-        CPU[label] = float(np.median(cpu))
+        cpus.append(time.process_time() - c0)
+    cpu[label] = float(np.median(cpus))
     return float(np.median(times)), result
 
 
-def read_phases(paths: dict[str, Path], reps: int) -> dict[str, float]:
+def read_phases(paths: dict[str, Path], reps: int, cpu: dict[str, float]) -> dict[str, float]:
     """Seconds to read the OFF and OBJ files, to load (read and validate) the OFF, and LaPy's
-    ``TriaMesh.read_off`` on the same OFF."""
+    ``TriaMesh.read_off`` on the same OFF; their CPU seconds go to ``cpu``."""
     from lapy import TriaMesh
 
-    from descriptors.bundles.solve import load_mesh
-    from descriptors.mesh.readers import read_mesh
-
     out = {}
-    out["read_off"], _ = _median_time(lambda: read_mesh(paths["off"]), reps, "read_off")
-    out["read_obj"], _ = _median_time(lambda: read_mesh(paths["obj"]), reps, "read_obj")
-    out["load_mesh_off"], _ = _median_time(lambda: load_mesh(paths["off"]), reps, "load_mesh_off")
+    out["read_off"], _ = _median_time(lambda: read_mesh(paths["off"]), reps, "read_off", cpu)
+    out["read_obj"], _ = _median_time(lambda: read_mesh(paths["obj"]), reps, "read_obj", cpu)
+    out["load_mesh_off"], _ = _median_time(
+        lambda: load_mesh(paths["off"]), reps, "load_mesh_off", cpu
+    )
     out["lapy_read_off"], _ = _median_time(
-        lambda: TriaMesh.read_off(str(paths["off"])), reps, "lapy_read_off"
+        lambda: TriaMesh.read_off(str(paths["off"])), reps, "lapy_read_off", cpu
     )
     return out
 
 
-def prepare_phases(V: np.ndarray, F: np.ndarray, reps: int, order: int = 1) -> dict[str, float]:
-    """Seconds of each step of :func:`descriptors.bundles.solve.prepare`, in its order and with
-    what it
-    passes on, and in total."""
-    from descriptors.bundles.solve import prepare
-    from descriptors.discretization.assembly import discretize
-    from descriptors.mesh.validate import mesh_info, validate_and_measure
-    from descriptors.topology.generators import tree_cotree
-
+def prepare_phases(
+    V: np.ndarray, F: np.ndarray, reps: int, cpu: dict[str, float], order: int = 1
+) -> dict[str, float]:
+    """Seconds of each step of :func:`descriptors.bundles.problem.prepare`, in its order and with
+    what it passes on, and in total; their CPU seconds go to ``cpu``."""
     out = {}
     out["validate_mesh"], (V, F, L, topo, area) = _median_time(
-        lambda: validate_and_measure(V, F), reps, "validate_mesh"
+        lambda: validate_and_measure(V, F), reps, "validate_mesh", cpu
     )
     out["mesh_info"], _ = _median_time(
-        lambda: mesh_info(F, L, topo, components=1, area=area), reps, "mesh_info"
+        lambda: mesh_info(F, L, topo, components=1, area=area), reps, "mesh_info", cpu
     )
-    out["tree_cotree"], _ = _median_time(lambda: tree_cotree(F, L, topo), reps, "tree_cotree")
+    out["tree_cotree"], _ = _median_time(lambda: tree_cotree(F, L, topo), reps, "tree_cotree", cpu)
     out["discretize"], _ = _median_time(
-        lambda: discretize(F, L, order, topo, area=area), reps, "discretize"
+        lambda: discretize(F, L, order, topo, area=area), reps, "discretize", cpu
     )
-    out["prepare"], _ = _median_time(lambda: prepare(V, F, order), reps, "prepare")
+    out["prepare"], _ = _median_time(lambda: prepare(V, F, order), reps, "prepare", cpu)
     return out
 
 
@@ -125,19 +113,17 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.ERROR)
     folder = args.out or Path(tempfile.gettempdir()) / "bundledna-phases"
-
-    from descriptors.mesh.readers import read_mesh
-
     results = {}
     for name, paths in write_meshes(folder).items():
-        res = read_phases(paths, args.reps)
+        cpu: dict[str, float] = {}
+        res = read_phases(paths, args.reps, cpu)
         V, F = read_mesh(paths["off"])
-        res.update(prepare_phases(V, F, args.reps))
-        results[name] = {"vertices": len(V), "wall": res, "cpu": dict(CPU)}
+        res.update(prepare_phases(V, F, args.reps, cpu))
+        results[name] = {"vertices": len(V), "wall": res, "cpu": cpu}
         print(f"{name} ({len(V)} vertices), median of {args.reps}, s:", file=sys.stderr)
         print(f"  {'phase':<14} {'wall':>7} {'cpu':>7}", file=sys.stderr)
         for k, v in res.items():
-            print(f"  {k:<14} {v:7.3f} {CPU[k]:7.3f}", file=sys.stderr)
+            print(f"  {k:<14} {v:7.3f} {cpu[k]:7.3f}", file=sys.stderr)
     if args.json:
         args.json.write_text(json.dumps(results, indent=2))
     return 0

@@ -35,7 +35,12 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments.bench.run import REPO, K, compile_sources, median, rel_diff, run_task
+from descriptors.mesh.readers import read_mesh
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
+from experiments.bench.figures import targets_markdown
+from experiments.bench.meshes import fibonacci_sphere
+from experiments.bench.runner import REPO, K, compile_sources, median, rel_diff, run_task
+from experiments.data import MESHES
 
 log = logging.getLogger("experiments.bench")
 
@@ -56,10 +61,6 @@ def target_meshes(out: Path) -> dict:
     """The 100k sphere, the 89k genus-2 mesh and a 10k genus-2 mesh, as OFF files."""
     import igl
 
-    from descriptors.mesh.readers import read_mesh
-    from experiments.bench.meshes import fibonacci_sphere
-    from experiments.data import MESHES
-
     meshes = {}
     V, F = fibonacci_sphere(100_000)
     meshes["sphere 100k"] = _write_off(out / "sphere_100k.off", V, F)
@@ -69,8 +70,6 @@ def target_meshes(out: Path) -> dict:
     V1, F1 = igl.upsample(V, F, 1)
     meshes["genus2 22k"] = _write_off(out / "eight_x1.off", V1, F1)
     meshes["genus2 6k"] = _write_off(out / "eight.off", V, F)
-    from descriptors.surfaces.shapes import torus_of_revolution
-
     meshes["torus 20k"] = _write_off(out / "torus_20k.off", *torus_of_revolution(1.0, 0.4, 224, 90))
     return {k: str(v) for k, v in meshes.items()}
 
@@ -104,6 +103,7 @@ def _alternate(tasks: dict[str, dict], reps: int) -> dict[str, list]:
 
 
 def run_targets(out: Path, reps: int) -> dict:
+    """Run the four target cases (module docstring); their phases, ratios and differences."""
     meshes = target_meshes(out / "meshes")
     doc: dict = {"k": K, "reps": reps, "meshes": meshes, "cases": {}}
 
@@ -206,46 +206,6 @@ def run_targets(out: Path, reps: int) -> dict:
     return doc
 
 
-def _f(x, fmt="{:.2f}") -> str:
-    return "—" if x is None else fmt.format(x)
-
-
-def markdown(doc: dict) -> str:
-    lines = [
-        f"## Eigensolver targets (k = {doc['k']}, whole processes, one BLAS thread, "
-        f"median of {doc['reps']})",
-        "",
-        "Per-phase seconds inside the process; start-up = whole-process wall − in-process "
-        "time. Several bundles: phases summed over bundles and workers.",
-        "",
-        "| case | run | wall s | start-up | read | prepare | order | factorization | solves | "
-        "products | dense | dense / solves | solves (n) | max residual | peak MiB |",
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
-    ]
-    for cname, case in doc["cases"].items():
-        for run, ph in case.items():
-            if not isinstance(ph, dict):
-                continue
-            per = ph["dense"] / ph["solves"] if ph["dense"] and ph["solves"] else None
-            lines.append(
-                f"| {cname} | {run} | {_f(ph['wall'])} | {_f(ph['start-up'])} | "
-                f"{_f(ph['read'])} | {_f(ph['prepare'])} | {_f(ph['order'])} | "
-                f"{_f(ph['factorization'])} | {_f(ph['solves'])} | {_f(ph['products'])} | "
-                f"{_f(ph['dense'])} | {_f(per)} | {_f(ph['solves_count'], '{}')} | "
-                f"{_f(ph['max_residual'], '{:.1e}')} | {_f(ph['rss_mib'], '{:.0f}')} |"
-            )
-    lines.append("")
-    for cname, case in doc["cases"].items():
-        extras = {k: v for k, v in case.items() if not isinstance(v, dict)}
-        if extras:
-            txt = ", ".join(
-                f"{k} = {v:.3g}" if isinstance(v, float) else f"{k} = {v}"
-                for k, v in extras.items()
-            )
-            lines.append(f"- {cname}: {txt}")
-    return "\n".join(lines) + "\n"
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m experiments.bench.targets", description=__doc__)
     ap.add_argument("--reps", type=int, default=3, help="repetitions (default 3)")
@@ -259,8 +219,8 @@ def main(argv=None) -> int:
     doc = run_targets(out, args.reps)
     doc["duration_s"] = time.perf_counter() - t0
     (out / "targets.json").write_text(json.dumps(doc, indent=1, default=float))
-    (out / "targets.md").write_text(markdown(doc))
-    sys.stdout.write(markdown(doc))
+    (out / "targets.md").write_text(targets_markdown(doc))
+    sys.stdout.write(targets_markdown(doc))
     return 0
 
 

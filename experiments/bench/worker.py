@@ -1,6 +1,10 @@
 """One timed benchmark task in a fresh process: ``python -m experiments.bench.worker TASK_JSON``.
 
 Prints one JSON line with the eigenvalues and in-process timings on stdout.
+
+Every import is made inside the task that needs it: the whole process is what is timed, so each
+run loads only what its task uses (a LaPy run none of bundledna's solver, a bundledna run no
+LaPy).
 """
 
 from __future__ import annotations
@@ -56,12 +60,12 @@ def run_lapy(task) -> dict:
 
 
 def run_bundledna(task) -> dict:
-    from descriptors.bundles.solve import prepare, solve_bundles
-    from descriptors.bundles.workers import retain_freed_memory, skip_hugepage_advice
+    from descriptors.bundles.problem import prepare
+    from descriptors.bundles.solve import solve_bundles
+    from descriptors.linalg.runtime import configure_process
     from descriptors.topology.generators import TopologyError
 
-    retain_freed_memory()  # as the command line does
-    skip_hugepage_advice()
+    configure_process()  # as the command line does
 
     t_read = None
     if task.get("read"):
@@ -133,7 +137,7 @@ def run_bundledna(task) -> dict:
         out["worker_hwm_mib"], out["worker_cpu_s"] = worker_hwm, worker_cpu
     if task.get("warm"):
         # a deformation frame: bend slightly, same connectivity, generators and gauge
-        from descriptors.surfaces.shapes import bend
+        from descriptors.surfaces.perturbations import bend
 
         V2 = bend(problem.V, 0.05)
         p2 = prepare(V2, problem.F, problem.order, generators=gen)
@@ -157,11 +161,11 @@ def run_bundledna(task) -> dict:
 def run_assembly(task) -> dict:
     from descriptors.discretization.assembly import discretize
     from descriptors.mesh.validate import validate_mesh
-    from descriptors.topology.generators import edge_topology
+    from descriptors.topology.edges import edge_topology
 
     V, F, _ = _mesh(task)
     V, F, _ = validate_mesh(V, F)
-    from descriptors.mesh.validate import edge_lengths
+    from descriptors.mesh.measure import edge_lengths
 
     L = edge_lengths(V, F)
     t0 = time.perf_counter()

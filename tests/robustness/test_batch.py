@@ -20,7 +20,9 @@ import pandas as pd
 import pytest
 
 from bundledna.cli import main
-from descriptors.surfaces.shapes import genus_surface, sphere, torus_of_revolution
+from descriptors.surfaces.genus_surface import genus_surface
+from descriptors.surfaces.sphere import sphere
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 from retrieval.indexing import build_index, compute_shape
 from retrieval.search import ShapeIndex
 from retrieval.store import IndexLock, IndexParams, IndexStore

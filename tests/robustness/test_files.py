@@ -1,4 +1,4 @@
-"""Bad files (issue 6, "Files"): each refused with a one-line MeshError, API and CLI alike."""
+"""Bad files (docs/robustness.md, "Files"): each refused with a one-line MeshError, API and CLI."""
 
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from descriptors.mesh.errors import MeshError
 from descriptors.mesh.readers import read_mesh
-from descriptors.mesh.validate import MeshError
 from tests.robustness.helpers import SEEDS, cli_error, cli_ok
 
 SPHERE_OFF = SEEDS / "sphere.off"
@@ -133,7 +133,7 @@ def test_huge_count_in_header_does_not_allocate(tmp_path, name):
         import resource, sys
         resource.setrlimit(resource.RLIMIT_AS, (1 << 30, 1 << 30))
         from bundledna.cli import main
-        from descriptors.mesh.validate import MeshError
+        from descriptors.mesh.errors import MeshError
         from descriptors.mesh.readers import read_mesh
         try:
             read_mesh({str(p)!r})

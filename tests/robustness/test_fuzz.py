@@ -1,5 +1,6 @@
-"""The mesh reader under fuzzing (issue 6): seeds and kept regressions replayed, then a short
-bounded fuzz. Inputs run in a worker subprocess, so a crash or hang is a failure, not fatal."""
+"""The mesh readers under fuzzing (docs/robustness.md, "Reader fuzzing"): seeds and kept
+regressions replayed, then a short bounded fuzz. Inputs run in a worker subprocess, so a crash or
+hang is a failure, not fatal."""
 
 from __future__ import annotations
 
@@ -7,8 +8,9 @@ from pathlib import Path
 
 import pytest
 
+from descriptors.mesh.errors import MeshError
 from descriptors.mesh.readers import read_mesh
-from descriptors.mesh.validate import MeshError, validate_mesh
+from descriptors.mesh.validate import validate_mesh
 from experiments.fuzz_reader import fuzz, mutate, replay, seed_files
 
 SEEDS = Path(__file__).resolve().parent / "seeds"

@@ -1,5 +1,5 @@
-"""Bad or unusual meshes (issue 6, "Meshes"): refused with a one-line MeshError, or accepted
-as documented in docs/robustness.md; each through the API and the CLI."""
+"""Bad or unusual meshes (docs/robustness.md, "Meshes"): refused with a one-line MeshError, or
+accepted as documented there; each through the API and the CLI."""
 
 from __future__ import annotations
 
@@ -11,17 +11,14 @@ import types
 import numpy as np
 import pytest
 
-from descriptors.bundles.solve import (
-    MAX_ALL_BETA,
-    BundleSelectionError,
-    bundle_spectra,
-    prepare,
-    select_bundles,
-    solve_bundles,
-)
+from descriptors.bundles.problem import prepare
+from descriptors.bundles.selection import MAX_ALL_BETA, BundleSelectionError, select_bundles
+from descriptors.bundles.solve import bundle_spectra, solve_bundles
+from descriptors.mesh.errors import MeshError
 from descriptors.mesh.readers import read_mesh
-from descriptors.mesh.validate import MeshError, validate_mesh
-from descriptors.surfaces.shapes import sphere, torus_of_revolution
+from descriptors.mesh.validate import validate_mesh
+from descriptors.surfaces.sphere import sphere
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 from tests.conftest import shared_mesh
 from tests.robustness.helpers import TET_F, TET_V, cli_error, cli_ok, grid, write_off
 
@@ -44,7 +41,7 @@ def test_nan_inf_coordinates(tmp_path, capsys, token):
 
 
 def test_faces_out_of_range_refused_without_libigl(tmp_path, capsys, monkeypatch):
-    """libigl's cotmatrix segfaults on these (FACTS.md): refused by the reader, no igl call."""
+    """libigl 2.6.3's cotmatrix segfaults on these: refused by the reader, no igl call."""
     poison = types.ModuleType("igl")
 
     def boom(name):
@@ -158,7 +155,7 @@ def test_single_triangle(tmp_path, capsys):
     s = solve_bundles(p, k=2)
     assert s.bundles[0].solver.factorization == "dense"
     assert abs(s.bundles[0].eigenvalues[0]) < 1e-12 and s.bundles[0].eigenvalues[1] > 0
-    from descriptors.linalg.eigen import EigenSolverError
+    from descriptors.linalg.result import EigenSolverError
 
     with pytest.raises(
         EigenSolverError,

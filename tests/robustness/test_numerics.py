@@ -12,10 +12,11 @@ import descriptors.bundles.solve as spectra
 import descriptors.common.machine as machine
 import descriptors.linalg.eigen as eigen
 from descriptors.bundles.memory import ResourceError, check_memory, estimate_factor_memory
-from descriptors.bundles.solve import prepare, solve_bundle
-from descriptors.linalg.eigen import EigenSolverError
+from descriptors.bundles.problem import prepare
+from descriptors.bundles.solve import solve_bundle
 from descriptors.linalg.krylov import KrylovError
-from descriptors.surfaces.shapes import sphere
+from descriptors.linalg.result import EigenSolverError
+from descriptors.surfaces.sphere import sphere
 from tests.robustness.helpers import cli_error, cli_ok, write_off
 
 REAL_EIGSH = spla.eigsh

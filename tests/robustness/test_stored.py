@@ -21,7 +21,8 @@ import pyarrow.parquet as pq
 import pytest
 
 from bundledna.cli import main
-from descriptors.surfaces.shapes import sphere, torus_of_revolution
+from descriptors.surfaces.sphere import sphere
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 from retrieval.search import ShapeIndex
 from retrieval.store import TABLES, IndexStore
 

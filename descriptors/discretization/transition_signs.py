@@ -1,9 +1,11 @@
-"""Gauge signs of a line bundle given by a transition set of edges.
+"""Real line bundles: the gauge signs of a transition set of edges.
 
-A bundle is a Z2 1-chain S of primal edges: crossing an edge of S (moving from one face to its
-neighbour) flips the sign of the local representative of a section. A gauge stores per face
+A real bundle is a Z2 1-chain S of primal edges: crossing an edge of S (moving from one face to
+its neighbour) flips the sign of the local representative of a section. A gauge stores per face
 corner a sign σ(f, i) so that the corners of one vertex agree across edges not in S and
 disagree across edges in S; edge nodes agree between the two faces unless the edge is in S.
+:func:`descriptors.discretization.transport.transition_gauge` lays these signs out on the
+local nodes of the element.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from descriptors.topology.generators import EdgeTopology
+from descriptors.topology.edges import EdgeTopology
 
 
 class BundleError(ValueError):

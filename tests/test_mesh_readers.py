@@ -1,4 +1,4 @@
-"""The block readers of descriptors.mesh.readers agree with its line-by-line readers.
+"""The fast block readers of the text formats agree with their line-by-line readers.
 
 Each fast path may only decline a file (the line-by-line reader then reads it); whenever it
 answers, the arrays must be those of the line-by-line reader, and every file must be refused
@@ -13,13 +13,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from descriptors.mesh import readers as mesh_io
+from descriptors.mesh import obj, off, ply
+from descriptors.mesh.errors import MeshError
 from descriptors.mesh.readers import read_mesh
-from descriptors.mesh.validate import MeshError
 from experiments.fuzz_reader import mutate, seed_files
 
 SEEDS = [p for p in seed_files() if p.parent.name == "seeds"]
-FAST = ("_read_off_fast", "_read_obj_fast", "_read_ply_ascii_fast")
+FAST = ((off, "_read_off_fast"), (obj, "_read_obj_fast"), (ply, "_read_ply_ascii_fast"))
 
 
 def _outcome(path: Path):
@@ -33,23 +33,23 @@ def _outcome(path: Path):
 def _both(path: Path, monkeypatch) -> tuple:
     fast = _outcome(path)
     with monkeypatch.context() as m:
-        for fn in FAST:
-            m.setattr(mesh_io, fn, lambda *args: None)
+        for module, fn in FAST:
+            m.setattr(module, fn, lambda *args: None)
         slow = _outcome(path)
     return fast, slow
 
 
 def _used_fast(path: Path, monkeypatch) -> bool:
     calls = []
-    for fn in FAST:
-        real = getattr(mesh_io, fn)
+    for module, fn in FAST:
+        real = getattr(module, fn)
 
         def spy(*args, _real=real):
             out = _real(*args)
             calls.append(out is not None)
             return out
 
-        monkeypatch.setattr(mesh_io, fn, spy)
+        monkeypatch.setattr(module, fn, spy)
     read_mesh(path)
     monkeypatch.undo()
     return any(calls)
@@ -123,6 +123,22 @@ CASES = {
     + TET
     + "3 0 1 2\n3 0 3 1\n3 0 2\n3 1 3 2 0\n",
 }
+
+
+def test_file_errors(tmp_path):
+    with pytest.raises(MeshError, match="no such file"):
+        read_mesh(tmp_path / "missing.off")
+    with pytest.raises(MeshError, match="directory"):
+        read_mesh(tmp_path)
+    (tmp_path / "e.off").write_text("")
+    with pytest.raises(MeshError, match="empty"):
+        read_mesh(tmp_path / "e.off")
+    (tmp_path / "huge.off").write_text("OFF\n999999999 1 0\n0 0 0\n")
+    with pytest.raises(MeshError, match="truncated"):
+        read_mesh(tmp_path / "huge.off")
+    (tmp_path / "x.xyz").write_text("1 2 3\n")
+    with pytest.raises(MeshError, match="unsupported format"):
+        read_mesh(tmp_path / "x.xyz")
 
 
 @pytest.mark.parametrize("name", sorted(CASES))

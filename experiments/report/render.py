@@ -1,7 +1,8 @@
 """Off-screen PNG rendering of scalar fields and curves on triangle meshes (matplotlib Agg).
 
 matplotlib was chosen because it installs from PyPI wheels and renders with no display and no
-system OpenGL libraries (pyvista/vtk need Mesa EGL from the system, FACTS.md).
+system OpenGL libraries (pyvista/vtk load the system's Mesa EGL/OSMesa libraries, which a plain
+``pip install`` does not provide).
 
 Depth handling
 --------------
@@ -19,7 +20,7 @@ order of drawing is ours:
 
 Painter's sorting by centroid can still mis-order two faces that overlap on screen with
 interleaved depths (possible only where the surface folds within a face's width); curves are
-exact up to the z-buffer's pixel size. Measured: about 0.3 s for the 20k-face kitten.
+exact up to the z-buffer's pixel size.
 
 Scalar fields get a colour bar (``colorbar=True``, the default).
 """
@@ -41,49 +42,18 @@ from matplotlib.colors import Normalize  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 from scipy.ndimage import maximum_filter  # noqa: E402
 
+from experiments.report.camera import up_rotation, view_frame  # noqa: E402
+
 __all__ = [
     "render_scalar",
     "render_panels",
     "level_set_segments",
-    "view_direction",
-    "view_frame",
     "zbuffer",
     "visible_pieces",
 ]
 
 # Fraction of a panel's width kept for the colour bar (bar, ticks and label).
 _CBAR_FRACTION = 0.2
-
-
-def view_direction(view: tuple[float, float]) -> np.ndarray:
-    """Unit vector from the scene towards the camera for matplotlib's ``(elev, azim)``."""
-    e, a = np.radians(view[0]), np.radians(view[1])
-    return np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
-
-
-def view_frame(view: tuple[float, float]) -> np.ndarray:
-    """Rows: screen right, screen up, and towards the camera, for ``(elev, azim)`` in degrees.
-
-    The convention is matplotlib's ``view_init``: ``azim = 0, elev = 0`` looks along −x with
-    +y to the right and +z up.
-    """
-    a = np.radians(view[1])
-    eye = view_direction(view)
-    right = np.array([-np.sin(a), np.cos(a), 0.0])
-    up = np.cross(eye, right)
-    return np.stack([right, up, eye])
-
-
-def _up_rotation(up: str) -> np.ndarray:
-    """Rotation taking model axis ``up`` to the vertical (z) axis."""
-    rots = {
-        "z": np.eye(3),
-        "y": np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]]),
-        "x": np.array([[0, 1.0, 0], [0, 0, 1.0], [1.0, 0, 0]]),
-    }
-    if up not in rots:
-        raise ValueError(f"up must be 'x', 'y' or 'z', got {up!r}")
-    return rots[up]
 
 
 def _corner_values(values: np.ndarray | None, n: int, m: int, F: np.ndarray) -> np.ndarray | None:
@@ -376,7 +346,7 @@ def render_scalar(
     -------
     matplotlib Axes
     """
-    R = view_frame(view) @ _up_rotation(up)
+    R = view_frame(view) @ up_rotation(up)
     # view coordinates: screen x, screen y, depth (larger = farther from the camera)
     W = np.asarray(V, dtype=np.float64) @ R.T
     W[:, 2] *= -1.0

@@ -20,44 +20,32 @@ built in, and it is a widely used, actively released MIT-licensed project (alrea
 a dependency of LaPy, the peer library the tests compare with).
 
 :func:`write_view` writes ``figure.json`` (the plotly figure) and ``view3d.json`` (the numbers
-shown, with provenance); :func:`experiments.report.build_report` embeds the figure.
+shown, with provenance); :func:`experiments.report.build.build_report` embeds the figure.
 """
 
 from __future__ import annotations
 
 import base64
-import json
 import os
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial import cKDTree
 
-__all__ = ["find_mesh", "bundle_view", "write_view", "figure_script"]
+from descriptors.bundles.problem import load_mesh, prepare
+from descriptors.bundles.solve import solve_bundles
+from descriptors.signatures.geometry_aware import nontrivial_chis
+from descriptors.signatures.heat import auto_times, spectra_hks
+from descriptors.signatures.zero_sets import bundle_zero_set
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
+from experiments.data import MESHES
+from experiments.outputs import write_json
+from experiments.report.camera import up_rotation, view_direction
 
-REPO = Path(__file__).resolve().parents[1]
+__all__ = ["bundle_view", "write_view"]
 
 # camera of the kitten, as in experiments.figures_cycles: from behind, the tail is the handle
 KITTEN_VIEW = ((10.0, 150.0), "y")
-
-
-def find_mesh(name: str = "kitten.off") -> Path | None:
-    """The first existing copy of a real mesh.
-
-    Looked up in the repository's ``data/meshes``, then in ``$BUNDLEDNA_MESHES``, then in
-    ``../shared/data/meshes`` next to the checkout.
-
-    Returns
-    -------
-    pathlib.Path or None
-    """
-    folders = [REPO / "data" / "meshes"]
-    if os.environ.get("BUNDLEDNA_MESHES"):
-        folders.append(Path(os.environ["BUNDLEDNA_MESHES"]))
-    folders.append(REPO.parent / "shared" / "data" / "meshes")
-    for folder in folders:
-        if (folder / name).is_file():
-            return folder / name
-    return None
 
 
 def _vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -71,8 +59,6 @@ def _vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
 def _lines(polylines, V: np.ndarray, vn: np.ndarray, lift: float) -> dict:
     """x, y, z lists of polylines joined by ``None`` gaps, lifted along the nearest vertex
     normal so that WebGL's depth test does not hide the parts lying exactly on the surface."""
-    from scipy.spatial import cKDTree
-
     tree = cKDTree(V)
     xs, ys, zs = [], [], []
     for p in polylines:
@@ -94,8 +80,6 @@ def _typed(a: np.ndarray) -> dict:
 
 def _camera(view: tuple[float, float]) -> dict:
     """plotly camera for matplotlib's ``(elev, azim)``, z up."""
-    from experiments.render import view_direction
-
     eye = view_direction(view) * 2.1  # far enough to see the whole shape
     return {"eye": dict(zip("xyz", map(float, eye), strict=True)), "up": {"x": 0, "y": 0, "z": 1}}
 
@@ -130,7 +114,7 @@ def bundle_view(
     label : str
         Name of the mesh in titles.
     view, up
-        Initial camera, as in :func:`experiments.render.render_scalar`.
+        Initial camera, as in :func:`experiments.report.render.render_scalar`.
 
     Returns
     -------
@@ -139,10 +123,6 @@ def bundle_view(
     """
     import plotly.colors
     import plotly.graph_objects as go
-
-    from descriptors.bundles.solve import prepare, solve_bundles
-    from descriptors.signatures.heat import auto_times, spectra_hks
-    from descriptors.signatures.zero_sets import bundle_zero_set, nontrivial_chis
 
     problem = prepare(V, F)
     if problem.beta == 0:
@@ -157,10 +137,9 @@ def bundle_view(
         if chi is None
         else next(b for b in nontrivial if b.chi == chi)
     )
-    from experiments.render import _up_rotation
 
     # the scene is rotated so that ``up`` is z: plotly's turntable rotation turns about z
-    rot = _up_rotation(up).T
+    rot = up_rotation(up).T
     Vp, Fp = problem.V @ rot, problem.F
     disc = problem.discretization
     diag = float(np.linalg.norm(Vp.max(axis=0) - Vp.min(axis=0)))
@@ -368,7 +347,8 @@ def write_view(
     out : path-like
         Folder to write.
     mesh : path-like, optional
-        Mesh file (default: the kitten from :func:`find_mesh`, else a torus of revolution).
+        Mesh file (default: ``kitten.off`` of :data:`experiments.data.MESHES`, else a torus of
+        revolution).
     chi : str, optional
         Bundle to show (see :func:`bundle_view`).
     k : int
@@ -381,19 +361,14 @@ def write_view(
     """
     import plotly.io as pio
 
-    from descriptors.bundles.solve import load_mesh
-    from experiments.report import write_json
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    path = Path(mesh) if mesh is not None else find_mesh("kitten.off")
-    if path is not None:
+    path = Path(mesh) if mesh is not None else MESHES / "kitten.off"
+    if path.is_file():
         V, F = load_mesh(path)
         label = path.name
         view, up = KITTEN_VIEW if path.name == "kitten.off" else ((20.0, -60.0), "z")
     else:
-        from descriptors.surfaces.shapes import torus_of_revolution
-
         V, F = torus_of_revolution(1.0, 0.4, 80, 32)
         label, view, up = "torus of revolution R=1 r=0.4", (45.0, -60.0), "z"
     fig, summary = bundle_view(V, F, chi=chi, k=k, label=label, view=view, up=up)
@@ -401,30 +376,3 @@ def write_view(
     summary["files"] = {"figure": "figure.json"}
     write_json(out / "view3d.json", summary, {"mesh": label, "chi": chi, "k": k})
     return summary
-
-
-def figure_script(figure_json: str, div_id: str = "view3d") -> str:
-    """The ``<script>`` that draws a plotly figure JSON into ``div_id`` and records the result.
-
-    After every drawing (the first, and each redraw after a resize), ``<body data-view3d>``
-    holds ``{"drawn": true, "webgl": …, "rect": [left, top, width, height]}`` in page pixels,
-    so a headless browser's DOM dump shows that the view was drawn and where.
-    """
-    safe = figure_json.replace("</", "<\\/")  # no accidental end of the script element
-    return (
-        "<script>\n(function () {\n"
-        f"  var fig = {safe};\n"
-        f"  var div = document.getElementById({json.dumps(div_id)});\n"
-        "  var config = {responsive: true, displaylogo: false, scrollZoom: true};\n"
-        "  function record() {\n"
-        "    var r = div.getBoundingClientRect();\n"
-        "    var gl = !!document.createElement('canvas').getContext('webgl');\n"
-        "    document.body.setAttribute('data-view3d', JSON.stringify({drawn: true, webgl: gl,\n"
-        "      rect: [r.left + window.scrollX, r.top + window.scrollY, r.width, r.height]}));\n"
-        "  }\n"
-        "  Plotly.newPlot(div, fig.data, fig.layout, config).then(function () {\n"
-        "    record();\n"
-        "    div.on('plotly_afterplot', record);  // again after a responsive resize\n"
-        "  });\n"
-        "})();\n</script>"
-    )

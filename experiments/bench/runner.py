@@ -1,0 +1,94 @@
+"""One timed run of a benchmark task in a fresh process, and the statistics of repeated runs.
+
+:func:`run_task` starts ``python -m experiments.bench.worker TASK_JSON`` with one BLAS thread
+(``OPENBLAS_NUM_THREADS``, also OMP and MKL) and measures the whole process: wall time around
+it, peak memory as the worker's own high-water mark. Every part of the benchmark
+(:mod:`experiments.bench.run`, :mod:`experiments.bench.targets`) times through it, so both tools
+are measured the same way.
+"""
+
+from __future__ import annotations
+
+import compileall
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[2]
+K = 50
+
+
+def compile_sources() -> None:
+    """Byte-compile this repository's packages, once per benchmark run.
+
+    pip byte-compiles what it installs (LaPy, numpy, scipy), but not an editable install,
+    and with ``PYTHONDONTWRITEBYTECODE`` set nothing is cached either: every worker would
+    then compile bundledna's modules again, a large part of its start-up. Compiled here, both
+    tools start from bytecode, as they do once installed.
+    """
+    for pkg in ("descriptors", "retrieval", "experiments", "bundledna"):
+        compileall.compile_dir(str(REPO / pkg), quiet=1)
+
+
+def run_task(task: dict) -> dict:
+    """Run one worker task in a fresh process; add whole-process wall time and peak RSS.
+
+    Parameters
+    ----------
+    task : dict
+        The worker's task (``tool``, ``mesh``, ``k``, ...; see :mod:`experiments.bench.worker`).
+
+    Returns
+    -------
+    dict
+        The worker's result with ``wall`` (seconds) and ``rss_mib``, or ``{"error", "wall"}``
+        when the worker failed.
+    """
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    cmd = [sys.executable, "-m", "experiments.bench.worker", json.dumps(task)]
+    with tempfile.TemporaryFile() as fo, tempfile.TemporaryFile() as fe:
+        t0 = time.perf_counter()
+        p = subprocess.Popen(cmd, stdout=fo, stderr=fe, env=env, cwd=REPO)
+        # wait4 gives this child's own peak RSS (RUSAGE_CHILDREN would be a running maximum)
+        _, status, ru = os.wait4(p.pid, 0)
+        wall = time.perf_counter() - t0
+        p.returncode = os.waitstatus_to_exitcode(status)
+        fo.seek(0)
+        fe.seek(0)
+        out, err = fo.read(), fe.read()
+    if p.returncode != 0:
+        msg = err.decode(errors="replace").strip().splitlines()
+        return {"error": msg[-1] if msg else f"exit {p.returncode}", "wall": wall}
+    res = json.loads(out.decode().strip().splitlines()[-1])
+    res["wall"] = wall
+    # The worker's own VmHWM: on Linux the parent's ru_maxrss of a child is floored at the
+    # parent's RSS at fork time, so every small run would read the driver's size.
+    res["rss_mib"] = res.get("hwm_mib") or ru.ru_maxrss / 1024.0  # ru_maxrss is in KiB
+    return res
+
+
+def rel_diff(a, b) -> float:
+    """Max relative eigenvalue difference; a zero eigenvalue is compared on the scale of λ_max."""
+    a, b = np.asarray(a), np.asarray(b)
+    n = min(len(a), len(b))
+    a, b = a[:n], b[:n]
+    scale = np.maximum(np.abs(a), 1e-8 * np.abs(a).max())
+    big = np.abs(a) > 1e-8 * np.abs(a).max()
+    d = np.abs(a - b)
+    return float(
+        max(
+            np.max(d[big] / scale[big], initial=0.0), np.max(d[~big] / np.abs(a).max(), initial=0.0)
+        )
+    )
+
+
+def median(rows: list[dict], key: str) -> float | None:
+    """Median of ``key`` over the runs that have it and did not fail; None when none did."""
+    vals = [r[key] for r in rows if r.get(key) is not None and "error" not in r]
+    return float(np.median(vals)) if vals else None
