@@ -37,6 +37,7 @@ class UsageError(Exception):
 
 
 def _user_errors() -> tuple[type[BaseException], ...]:
+    from descriptors.common.extras import MissingExtraError
     from descriptors.linalg.result import EigenSolverError
 
     return (
@@ -46,6 +47,7 @@ def _user_errors() -> tuple[type[BaseException], ...]:
         IsADirectoryError,
         PermissionError,
         EigenSolverError,
+        MissingExtraError,
     )
 
 

@@ -39,6 +39,8 @@ import pandas as pd
 
 from descriptors.bundles.problem import prepare
 from descriptors.bundles.solve import solve_bundles
+from descriptors.common.extras import require
+from descriptors.linalg.runtime import configure_process
 from descriptors.mesh.readers import read_mesh
 from descriptors.mesh.weld import weld_vertices
 from descriptors.signatures.lowest_bundles import lowest_bundles, lowest_descriptor
@@ -243,16 +245,25 @@ def _local(
         yield res
 
 
+def _configured(compute: Compute, key: str, path: str, params: dict) -> dict:
+    """``compute`` on a Dask worker, tuned as the command line's process is (see there)."""
+    configure_process()
+    return compute(key, path, params)
+
+
 def _dask(
     tasks: list[tuple[str, str]], params: dict, scheduler, compute: Compute
 ) -> Iterator[dict]:
-    from distributed import Client, as_completed
+    distributed = require("distributed", "distributed", "indexing on a Dask cluster (--scheduler)")
+    Client, as_completed = distributed.Client, distributed.as_completed
 
     client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
     try:
         keys = [k for k, _ in tasks]
         paths = [p for _, p in tasks]
-        futures = client.map(compute, keys, paths, [params] * len(tasks), pure=False)
+        futures = client.map(
+            _configured, [compute] * len(tasks), keys, paths, [params] * len(tasks), pure=False
+        )
         key_of = {fut.key: k for fut, k in zip(futures, keys, strict=True)}
         try:
             for fut in as_completed(futures):

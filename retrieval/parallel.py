@@ -19,6 +19,8 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
+from descriptors.linalg.runtime import configure_process
+
 log = logging.getLogger(__name__)
 
 ONE_BLAS_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
@@ -32,8 +34,19 @@ def _raise_death(key: str, detail: str) -> Any:
     raise WorkerDiedError(f"worker died while running task {key}: {detail}")
 
 
+def _configured(fn: Callable, *args) -> Any:
+    """``fn(*args)`` in a worker process tuned as the command line's own process is.
+
+    A worker is a fresh process: without the tuning it would factorize on the reference BLAS
+    and give results that differ from a serial run in the last bits.
+    """
+    configure_process()
+    return fn(*args)
+
+
 def _tracked(fn: Callable, key: str, args: tuple, marks: str) -> tuple[str, Any]:
-    """Run ``fn(*args)`` in a worker, marking the task as in flight in ``marks/<pid>``."""
+    """Run ``fn(*args)`` in a tuned worker, marking the task as in flight in ``marks/<pid>``."""
+    configure_process()
     mark = Path(marks) / str(os.getpid())
     mark.write_text(key, encoding="utf-8")
     res = fn(*args)
@@ -59,7 +72,9 @@ def _isolated(
 
     pools = [ProcessPoolExecutor(max_workers=1, env=ONE_BLAS_THREAD) for _ in tasks]
     try:
-        futures = [ex.submit(fn, *args) for ex, (_, args) in zip(pools, tasks, strict=True)]
+        futures = [
+            ex.submit(_configured, fn, *args) for ex, (_, args) in zip(pools, tasks, strict=True)
+        ]
         out = []
         for fut, (key, _) in zip(futures, tasks, strict=True):
             try:

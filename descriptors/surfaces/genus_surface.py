@@ -6,8 +6,8 @@ from collections.abc import Callable
 
 import igl
 import numpy as np
-from skimage import measure
 
+from descriptors.common.extras import require
 from descriptors.surfaces.manifold import check_closed_manifold
 from descriptors.surfaces.perturbations import random_rotation
 
@@ -119,6 +119,7 @@ def genus_surface(
             f"genus_surface(genus={genus}, resolution={resolution}): no grid point inside "
             "the surface; the resolution is too coarse, increase it"
         )
+    measure = require("skimage.measure", "experiments", "genus_surface (marching cubes)")
     verts, faces, _, _ = measure.marching_cubes(values, level=0.0, spacing=(spacing,) * 3)
     V = (verts.astype(float) + lo) @ Q.T
     V, F = _clean_mesh(V, faces.astype(np.int64), spacing)

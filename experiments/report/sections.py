@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from descriptors.common.extras import require
 from experiments.report.html import esc, figure_script, img, table
 from retrieval.evaluate import METRIC_NAMES
 
@@ -247,11 +248,11 @@ def view3d_section(root: Path, folder: Path, doc: dict) -> tuple[str, str]:
     (str, str)
         The section's HTML, and the scripts to place after it (the bundle, then the figure).
     """
-    import plotly
-    import plotly.offline
+    plotly = require("plotly", "experiments", "the report's interactive 3-D view")
+    offline = require("plotly.offline", "experiments", "the report's interactive 3-D view")
 
     bundle = root / "plotly.min.js"
-    js = plotly.offline.get_plotlyjs()
+    js = offline.get_plotlyjs()
     if not bundle.is_file() or bundle.stat().st_size != len(js.encode("utf-8")):
         bundle.write_text(js, encoding="utf-8")
     found = re.search(r"plotly\.js v(\d+\.\d+\.\d+)", js[:2000])

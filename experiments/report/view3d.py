@@ -34,6 +34,7 @@ from scipy.spatial import cKDTree
 
 from descriptors.bundles.problem import load_mesh, prepare
 from descriptors.bundles.solve import solve_bundles
+from descriptors.common.extras import require
 from descriptors.signatures.geometry_aware import nontrivial_chis
 from descriptors.signatures.heat import auto_times, spectra_hks
 from descriptors.signatures.zero_sets import bundle_zero_set
@@ -121,8 +122,8 @@ def bundle_view(
     (plotly.graph_objects.Figure, dict)
         The figure, and the numbers it shows (JSON-compatible).
     """
+    go = require("plotly.graph_objects", "experiments", "the interactive 3-D view")
     import plotly.colors
-    import plotly.graph_objects as go
 
     problem = prepare(V, F)
     if problem.beta == 0:
@@ -359,7 +360,7 @@ def write_view(
     dict
         The summary written to ``view3d.json``.
     """
-    import plotly.io as pio
+    pio = require("plotly.io", "experiments", "the interactive 3-D view")
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
