@@ -1,6 +1,6 @@
 """``bundledna cycles MESH --out cycles.json``: zero-set cycles and geometry-aware generators.
 
-JSON contract (issue 3)::
+JSON contract::
 
     {"mesh": {...as in spectrum...}, "generators": [{"index", "kind", "vertices"}, ...],
      "bundles": [{"chi", "eigenvalue", "length", "class",

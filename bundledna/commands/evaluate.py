@@ -1,4 +1,4 @@
-"""``bundledna evaluate INDEX``: leave-one-out retrieval measures of an index (issue 5)."""
+"""``bundledna evaluate INDEX``: leave-one-out retrieval measures of an index."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""``bundledna flow MESH --generator I``: spectral flow of flat U(1) bundles (issue 13).
+"""``bundledna flow MESH --generator I``: spectral flow of flat U(1) bundles.
 
 The holonomy phase of one generator runs over [0, 1] with the others fixed (``--base``); the
 first k eigenvalues at each phase are written as CSV and JSON, with a figure of the curves.

@@ -1,4 +1,4 @@
-"""``bundledna hks MESH``: heat kernel signatures of line bundles, as CSV or NPZ (issue 3)."""
+"""``bundledna hks MESH``: heat kernel signatures of line bundles, as CSV or NPZ."""
 
 from __future__ import annotations
 

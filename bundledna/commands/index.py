@@ -1,4 +1,4 @@
-"""``bundledna index DATASET --out INDEX``: spectra and descriptors of a dataset (issue 5).
+"""``bundledna index DATASET --out INDEX``: spectra and descriptors of a dataset.
 
 Exit status: 0 when the index holds at least one shape (failures are counted in the summary on
 stderr and listed in the index's failures table); 1 when no shape could be indexed, or with

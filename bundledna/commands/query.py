@@ -1,4 +1,4 @@
-"""``bundledna query INDEX MESH``: nearest neighbours of a mesh in an index (issue 5)."""
+"""``bundledna query INDEX MESH``: nearest neighbours of a mesh in an index."""
 
 from __future__ import annotations
 

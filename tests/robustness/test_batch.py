@@ -1,4 +1,4 @@
-"""Batches (issue 6): bad files among good meshes, a killed worker, SIGINT/SIGKILL, two indexers.
+"""Batches: bad files among good meshes, a killed worker, SIGINT/SIGKILL, two indexers.
 
 Indexing runs through ``retrieval.indexing.build_index`` and ``bundledna index`` (the latter in a
 subprocess where a signal has to hit it). Meshes are small (k = 6) so the file stays fast.

@@ -1,4 +1,4 @@
-"""Numerical faults (issue 6, "Numerics"): non-convergence, k too large, a shift at an
+"""Numerical faults: non-convergence, k too large, a shift at an
 eigenvalue, not enough memory; API and CLI."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Stored data (issue 6): index files are never unpickled; tampered tables give one-line errors.
+"""Stored data: index files are never unpickled; tampered tables give one-line errors.
 
 Every tampering is checked through ``bundledna query``, ``bundledna evaluate`` and ``bundledna
 index`` (the tables each one reads): exit 1, one stderr line ``error: PATH: …`` naming the file
