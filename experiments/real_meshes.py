@@ -21,6 +21,8 @@ from descriptors.bundles.problem import load_mesh, prepare
 from descriptors.bundles.solve import bundle_spectra, solve_bundles
 from descriptors.mesh.errors import MeshError
 from descriptors.mesh.weld import weld_vertices
+from descriptors.signatures.spectra_comparison import max_relative_difference
+from descriptors.surfaces.perturbations import seam_split, soup
 from experiments.data import MESHES
 from experiments.outputs import write_json
 
@@ -41,50 +43,6 @@ DEMO_MESHES = (
     "wallplate.obj",
 )
 TINY_MESHES = ("kitten.off", "chipped-torus.obj")
-
-
-def soup(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The mesh written as a triangle soup: three fresh vertices per face."""
-    return V[F].reshape(-1, 3), np.arange(3 * len(F), dtype=np.int64).reshape(-1, 3)
-
-
-def seam_split(V: np.ndarray, F: np.ndarray, axis: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Duplicate the vertices along the plane through the median coordinate ``axis``.
-
-    Faces whose centroid lies beyond the plane use appended copies of the vertices they share
-    with faces on the other side (as exporters do along UV seams); the original vertices keep
-    their numbers.
-    """
-    side = V[F, axis].mean(axis=1) > np.median(V[:, axis])
-    plus = np.zeros(len(V), bool)
-    plus[F[side].ravel()] = True
-    minus = np.zeros(len(V), bool)
-    minus[F[~side].ravel()] = True
-    cut = np.flatnonzero(plus & minus)
-    copy = np.arange(len(V))
-    copy[cut] = len(V) + np.arange(len(cut))
-    G = F.copy()
-    G[side] = copy[F[side]]
-    return np.vstack([V, V[cut]]), G
-
-
-def max_relative_difference(spectra, reference) -> float:
-    """Largest relative eigenvalue difference between two spectra sets of one surface.
-
-    Bundle labels depend on the generators, hence on the vertex numbering, so bundles are
-    paired by their spectra; the trivial bundle's λ_0 (zero up to rounding) is compared relative
-    to its λ_1.
-    """
-    worst = 0.0
-    left = list(spectra.bundles)
-    for b in reference.bundles:
-        ref = np.asarray(b.eigenvalues)
-        scale = np.maximum(np.abs(ref), ref[1] if b.trivial else 0.0)
-        errs = [float(np.max(np.abs(np.asarray(a.eigenvalues) - ref) / scale)) for a in left]
-        j = int(np.argmin(errs))
-        worst = max(worst, errs[j])
-        left.pop(j)
-    return worst
 
 
 def mesh_row(path: Path, k: int, max_beta: int) -> dict:

@@ -8,9 +8,14 @@ from pathlib import Path
 
 import pytest
 
-from experiments.data import MESHES
-
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+#: The real meshes shipped with the repository (with ``SOURCES.md`` and the licence files).
+DEFAULT_MESHES = Path(__file__).resolve().parents[1] / "data" / "meshes"
+#: Where the tests read real meshes: ``$BUNDLEDNA_MESHES`` when set (a folder with the same file
+#: names), else :data:`DEFAULT_MESHES`. The rule of ``experiments.data``, kept here so that the
+#: library's tests import nothing from experiments/.
+MESHES = Path(os.environ.get("BUNDLEDNA_MESHES") or DEFAULT_MESHES)
 
 
 @pytest.fixture(scope="session")

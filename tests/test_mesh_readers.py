@@ -7,7 +7,6 @@ with the same message either way.
 
 from __future__ import annotations
 
-import random
 from pathlib import Path
 
 import numpy as np
@@ -16,9 +15,10 @@ import pytest
 from descriptors.mesh import obj, off, ply
 from descriptors.mesh.errors import MeshError
 from descriptors.mesh.readers import read_mesh
-from experiments.fuzz_reader import mutate, seed_files
+from descriptors.surfaces.sphere import fibonacci_sphere
 
-SEEDS = [p for p in seed_files() if p.parent.name == "seeds"]
+SEED_FOLDER = Path(__file__).resolve().parent / "robustness" / "seeds"
+SEEDS = sorted(p for p in SEED_FOLDER.glob("*") if p.suffix in (".off", ".obj", ".ply", ".stl"))
 FAST = ((off, "_read_off_fast"), (obj, "_read_obj_fast"), (ply, "_read_ply_ascii_fast"))
 
 
@@ -30,7 +30,8 @@ def _outcome(path: Path):
     return "mesh", (V.tobytes(), V.shape, F.tobytes(), F.shape)
 
 
-def _both(path: Path, monkeypatch) -> tuple:
+def both_readers(path: Path, monkeypatch) -> tuple:
+    """Outcome of reading ``path`` with the fast block readers, then with the line-by-line ones."""
     fast = _outcome(path)
     with monkeypatch.context() as m:
         for module, fn in FAST:
@@ -143,7 +144,7 @@ def test_file_errors(tmp_path):
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_crafted_files_agree(tmp_path, monkeypatch, name):
-    fast, slow = _both(_write(tmp_path, name, CASES[name]), monkeypatch)
+    fast, slow = both_readers(_write(tmp_path, name, CASES[name]), monkeypatch)
     assert fast == slow
 
 
@@ -156,31 +157,12 @@ def test_common_layouts_take_the_fast_path(tmp_path, monkeypatch, name):
 
 @pytest.mark.parametrize("seed", SEEDS, ids=lambda p: p.name)
 def test_seeds_agree(seed, monkeypatch):
-    fast, slow = _both(seed, monkeypatch)
+    fast, slow = both_readers(seed, monkeypatch)
     assert fast == slow and fast[0] == "mesh"
-
-
-def test_mutated_seeds_agree(tmp_path, monkeypatch):
-    """The fuzzer's mutations of the text seeds: same mesh or same message, either way."""
-    rnd = random.Random(20261215)
-    text = [p for p in SEEDS if p.suffix in (".off", ".obj") or "ascii" in p.name]
-    for i in range(600):
-        src = rnd.choice(text)
-        other = rnd.choice(text).read_bytes()
-        ops = [
-            (rnd.randrange(9), rnd.random(), rnd.random(), rnd.randrange(64))
-            for _ in range(rnd.randint(1, 3))
-        ]
-        p = tmp_path / f"m{i}{src.suffix}"
-        p.write_bytes(mutate(src.read_bytes(), other, ops))
-        fast, slow = _both(p, monkeypatch)
-        assert fast == slow, (src.name, ops)
 
 
 def test_large_mesh_round_trip(tmp_path, monkeypatch):
     """A 20k-vertex sphere written as OFF and OBJ with 17 significant digits reads back exactly."""
-    from experiments.bench.meshes import fibonacci_sphere
-
     V, F = fibonacci_sphere(20000)
     rows = "\n".join(" ".join(repr(float(x)) for x in r) for r in V)
     off = _write(tmp_path, "s.off", f"OFF\n{len(V)} {len(F)} 0\n{rows}\n")
@@ -193,5 +175,5 @@ def test_large_mesh_round_trip(tmp_path, monkeypatch):
         assert _used_fast(p, monkeypatch)
         V2, F2 = read_mesh(p)
         assert np.array_equal(V2, V) and np.array_equal(F2, F)
-        fast, slow = _both(p, monkeypatch)
+        fast, slow = both_readers(p, monkeypatch)
         assert fast == slow

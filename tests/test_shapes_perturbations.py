@@ -1,5 +1,6 @@
 """Perturbations: remeshing keeps the topology and changes the connectivity; rigid motions,
-scaling, noise and bending do what they say, deterministically per seed."""
+scaling, noise and bending do what they say, deterministically per seed; soups and seam splits
+keep every triangle in place and only cut the connectivity."""
 
 from __future__ import annotations
 
@@ -8,8 +9,17 @@ import numpy as np
 
 from descriptors.surfaces.genus_surface import genus_surface
 from descriptors.surfaces.manifold import check_closed_manifold
-from descriptors.surfaces.perturbations import add_noise, bend, remesh, rigid_motion, scale
+from descriptors.surfaces.perturbations import (
+    add_noise,
+    bend,
+    remesh,
+    rigid_motion,
+    scale,
+    seam_split,
+    soup,
+)
 from descriptors.surfaces.sphere import sphere
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 
 
 def _same_connectivity(F1, F2):
@@ -74,3 +84,23 @@ def test_bend_is_near_isometric():
     assert np.abs(l1 / l0 - 1).max() < 0.3 * 0.4
     a0, a1 = igl.doublearea(V, F).sum(), igl.doublearea(B, F).sum()
     assert abs(a1 - a0) < 0.01 * a0
+
+
+def test_soup_gives_every_face_its_own_vertices():
+    V, F = torus_of_revolution(1.0, 0.4, 16, 8)
+    S, G = soup(V, F)
+    assert S.shape == (3 * len(F), 3) and G.shape == F.shape and G.dtype == np.int64
+    np.testing.assert_array_equal(S[G], V[F])  # the same triangles, in the same order
+    assert len(np.unique(G)) == G.size  # no two faces share a vertex
+
+
+def test_seam_split_duplicates_the_vertices_on_the_median_plane():
+    V, F = torus_of_revolution(1.0, 0.4, 16, 8)
+    S, G = seam_split(V, F)
+    np.testing.assert_array_equal(S[: len(V)], V)  # the original vertices keep their numbers
+    np.testing.assert_array_equal(S[G], V[F])
+    beyond = V[F, 0].mean(axis=1) > np.median(V[:, 0])
+    np.testing.assert_array_equal(G[~beyond], F[~beyond])
+    shared = np.intersect1d(F[beyond], F[~beyond])
+    assert len(S) - len(V) == len(shared) > 0  # one copy per vertex used on both sides
+    assert not np.intersect1d(G[beyond], G[~beyond]).size  # the two sides are cut apart

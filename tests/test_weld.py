@@ -19,10 +19,10 @@ from descriptors.mesh.weld import (
     weld_tolerance,
     weld_vertices,
 )
+from descriptors.signatures.spectra_comparison import max_relative_difference
+from descriptors.surfaces.perturbations import seam_split, soup
 from descriptors.surfaces.torus_of_revolution import torus_of_revolution
-from experiments.data import DEFAULT_MESHES
-from experiments.real_meshes import max_relative_difference, seam_split, soup
-from tests.conftest import shared_mesh
+from tests.conftest import DEFAULT_MESHES, shared_mesh
 
 K = 12
 

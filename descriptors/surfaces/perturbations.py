@@ -1,7 +1,9 @@
 """Perturbations of a mesh for retrieval and robustness test sets.
 
 Near-isometric bending, normal noise, independent remeshing, rigid motions and scaling; each is
-deterministic given its ``seed`` (randomness only through ``numpy.random.Generator``).
+deterministic given its ``seed`` (randomness only through ``numpy.random.Generator``). The
+connectivity perturbations exporters make, a triangle soup and vertices duplicated along a
+seam, keep the surface and every position: welding must undo them.
 """
 
 from __future__ import annotations
@@ -11,7 +13,16 @@ from collections.abc import Callable
 import igl
 import numpy as np
 
-__all__ = ["bend", "add_noise", "remesh", "rigid_motion", "scale", "random_rotation"]
+__all__ = [
+    "bend",
+    "add_noise",
+    "remesh",
+    "rigid_motion",
+    "scale",
+    "random_rotation",
+    "soup",
+    "seam_split",
+]
 
 
 def bend(V: np.ndarray, amount: float, axis: int = 0, normal: int = 2) -> np.ndarray:
@@ -206,3 +217,59 @@ def random_rotation(rng: np.random.Generator, max_angle: float | None = None) ->
     angle = rng.uniform(-max_angle, max_angle)
     Kx = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
     return np.eye(3) + np.sin(angle) * Kx + (1 - np.cos(angle)) * Kx @ Kx
+
+
+def soup(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The mesh written as a triangle soup: three fresh vertices per face.
+
+    Parameters
+    ----------
+    V : numpy.ndarray
+        (n, 3) positions.
+    F : numpy.ndarray
+        (m, 3) faces.
+
+    Returns
+    -------
+    S : numpy.ndarray
+        (3m, 3) positions, ``S[3f + i] = V[F[f, i]]``.
+    G : numpy.ndarray
+        (m, 3) int64 faces ``[3f, 3f + 1, 3f + 2]``: no two faces share a vertex.
+    """
+    return V[F].reshape(-1, 3), np.arange(3 * len(F), dtype=np.int64).reshape(-1, 3)
+
+
+def seam_split(V: np.ndarray, F: np.ndarray, axis: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Duplicate the vertices along the plane through the median coordinate ``axis``.
+
+    Faces whose centroid lies beyond the plane use appended copies of the vertices they share
+    with faces on the other side (as exporters do along UV seams); the original vertices keep
+    their numbers.
+
+    Parameters
+    ----------
+    V : numpy.ndarray
+        (n, 3) positions.
+    F : numpy.ndarray
+        (m, 3) faces.
+    axis : int, optional
+        Coordinate whose median plane is the seam.
+
+    Returns
+    -------
+    S : numpy.ndarray
+        (n + c, 3) positions: ``V``, then copies of the ``c`` vertices on the seam.
+    G : numpy.ndarray
+        (m, 3) faces; those beyond the plane refer to the copies.
+    """
+    side = V[F, axis].mean(axis=1) > np.median(V[:, axis])
+    plus = np.zeros(len(V), bool)
+    plus[F[side].ravel()] = True
+    minus = np.zeros(len(V), bool)
+    minus[F[~side].ravel()] = True
+    cut = np.flatnonzero(plus & minus)
+    copy = np.arange(len(V))
+    copy[cut] = len(V) + np.arange(len(cut))
+    G = F.copy()
+    G[side] = copy[F[side]]
+    return np.vstack([V, V[cut]]), G

@@ -1,4 +1,4 @@
-"""The unit icosphere."""
+"""The unit sphere as a mesh: the icosphere, and the Fibonacci-lattice sphere of any size."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import igl
 import numpy as np
 import scipy.spatial
 
-__all__ = ["sphere"]
+__all__ = ["sphere", "fibonacci_sphere"]
 
 
 def sphere(
@@ -49,6 +49,36 @@ def sphere(
         V = V / np.linalg.norm(V, axis=1, keepdims=True)
     V = V / np.linalg.norm(V, axis=1, keepdims=True)
     return np.ascontiguousarray(V), np.ascontiguousarray(F, dtype=np.int64)
+
+
+def fibonacci_sphere(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Unit sphere through ``n`` Fibonacci-lattice points (their convex hull), any vertex count.
+
+    :func:`sphere` only has ``10·4^j + 2`` vertices (40962, 163842), which does not hit 100k or
+    200k.
+
+    Parameters
+    ----------
+    n : int
+        Number of vertices (at least 4).
+
+    Returns
+    -------
+    V : numpy.ndarray
+        (n, 3) float64 positions on the unit sphere.
+    F : numpy.ndarray
+        (2n − 4, 3) int64 outward-oriented faces.
+    """
+    i = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * i / n
+    r = np.sqrt(1.0 - z**2)
+    phi = np.pi * (1.0 + np.sqrt(5.0)) * i
+    V = np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+    F = scipy.spatial.ConvexHull(V).simplices.astype(np.int64)
+    P = V[F]
+    flip = np.einsum("ij,ij->i", np.cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]), P[:, 0]) < 0
+    F[flip] = F[flip][:, ::-1]
+    return V, F
 
 
 def _orient_outward_convex(V: np.ndarray, F: np.ndarray) -> np.ndarray:

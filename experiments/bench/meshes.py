@@ -10,7 +10,6 @@ import logging
 from pathlib import Path
 
 import numpy as np
-import scipy.spatial
 
 from descriptors.mesh.errors import MeshError
 from descriptors.mesh.measure import edge_lengths, face_areas_from_lengths
@@ -21,24 +20,6 @@ from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 log = logging.getLogger(__name__)
 
 SYNTHETIC = ("sphere", "torus", "genus2")
-
-
-def fibonacci_sphere(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Unit sphere through ``n`` Fibonacci-lattice points (convex hull), any vertex count.
-
-    The icosphere of descriptors.surfaces.sphere only has ``10·4^j + 2`` vertices (40962, 163842),
-    which does not hit 100k or 200k.
-    """
-    i = np.arange(n) + 0.5
-    z = 1.0 - 2.0 * i / n
-    r = np.sqrt(1.0 - z**2)
-    phi = np.pi * (1.0 + np.sqrt(5.0)) * i
-    V = np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
-    F = scipy.spatial.ConvexHull(V).simplices.astype(np.int64)
-    P = V[F]
-    flip = np.einsum("ij,ij->i", np.cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]), P[:, 0]) < 0
-    F[flip] = F[flip][:, ::-1]
-    return V, F
 
 
 def _torus(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -82,6 +63,10 @@ def _genus2(n: int) -> tuple[np.ndarray, np.ndarray]:
 def synthetic(kind: str, n: int) -> tuple[np.ndarray, np.ndarray]:
     """A ``kind`` in :data:`SYNTHETIC` mesh with about ``n`` vertices."""
     if kind == "sphere":
+        # here, not at the top, for the reason given in _genus2: descriptors.surfaces.sphere
+        # brings libigl
+        from descriptors.surfaces.sphere import fibonacci_sphere
+
         return fibonacci_sphere(n)
     if kind == "torus":
         return _torus(n)

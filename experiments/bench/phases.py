@@ -24,8 +24,9 @@ from descriptors.bundles.problem import load_mesh, prepare
 from descriptors.discretization.assembly import discretize
 from descriptors.mesh.readers import read_mesh
 from descriptors.mesh.validate import mesh_info, validate_and_measure
+from descriptors.surfaces.sphere import fibonacci_sphere
 from descriptors.topology.generators import tree_cotree
-from experiments.bench.meshes import fibonacci_sphere, synthetic
+from experiments.bench.meshes import synthetic
 from experiments.data import MESHES
 
 

@@ -36,9 +36,9 @@ from pathlib import Path
 import numpy as np
 
 from descriptors.mesh.readers import read_mesh
+from descriptors.surfaces.sphere import fibonacci_sphere
 from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 from experiments.bench.figures import targets_markdown
-from experiments.bench.meshes import fibonacci_sphere
 from experiments.bench.runner import REPO, K, compile_sources, median, rel_diff, run_task
 from experiments.data import MESHES
 

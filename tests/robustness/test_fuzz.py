@@ -1,9 +1,11 @@
 """The mesh readers under fuzzing (docs/robustness.md, "Reader fuzzing"): seeds and kept
-regressions replayed, then a short bounded fuzz. Inputs run in a worker subprocess, so a crash or
+regressions replayed, a short bounded fuzz, and the fuzzer's mutations read alike by the fast and
+the line-by-line readers. Replayed and fuzzed inputs run in a worker subprocess, so a crash or
 hang is a failure, not fatal."""
 
 from __future__ import annotations
 
+import random
 from pathlib import Path
 
 import pytest
@@ -12,6 +14,7 @@ from descriptors.mesh.errors import MeshError
 from descriptors.mesh.readers import read_mesh
 from descriptors.mesh.validate import validate_mesh
 from experiments.fuzz_reader import fuzz, mutate, replay, seed_files
+from tests.test_mesh_readers import both_readers
 
 SEEDS = Path(__file__).resolve().parent / "seeds"
 REGRESSIONS = sorted((SEEDS / "regressions").glob("*"))
@@ -54,6 +57,24 @@ def test_mutations_change_the_input():
     data = (SEEDS / "tet.off").read_bytes()
     assert mutate(data, data, [(0, 0.5, 0.0, 0)]) == data[: len(data) // 2]
     assert b"nan" in mutate(data, data, [(3, 0.0, 0.9, 0)])
+
+
+def test_mutated_seeds_agree(tmp_path, monkeypatch):
+    """The fuzzer's mutations of the text seeds: same mesh or same message, either reader."""
+    rnd = random.Random(20261215)
+    seeds = [p for p in seed_files() if p.parent == SEEDS]
+    text = [p for p in seeds if p.suffix in (".off", ".obj") or "ascii" in p.name]
+    for i in range(600):
+        src = rnd.choice(text)
+        other = rnd.choice(text).read_bytes()
+        ops = [
+            (rnd.randrange(9), rnd.random(), rnd.random(), rnd.randrange(64))
+            for _ in range(rnd.randint(1, 3))
+        ]
+        p = tmp_path / f"m{i}{src.suffix}"
+        p.write_bytes(mutate(src.read_bytes(), other, ops))
+        fast, slow = both_readers(p, monkeypatch)
+        assert fast == slow, (src.name, ops)
 
 
 def test_short_bounded_fuzz():
