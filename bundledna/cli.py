@@ -24,6 +24,7 @@ COMMANDS = (
     "flow",
     "demo",
     "hks",
+    "fields",
     "index",
     "query",
     "evaluate",

@@ -128,6 +128,26 @@ def make_member(cls: str, j: int, quick: bool, seed: int):
     return V, F, kind
 
 
+def _write_off(path: Path, V: np.ndarray, F: np.ndarray) -> None:
+    # libigl's ASCII OFF keeps every digit (its ASCII PLY would round to ~5e-6)
+    igl.write_triangle_mesh(
+        str(path),
+        np.ascontiguousarray(V),
+        np.ascontiguousarray(F, dtype=np.int64),
+        igl.FileEncoding.Ascii,
+    )
+
+
+def _write_manifest(out: Path, rows: list[dict]) -> Path:
+    """``out/manifest.csv`` of the dataset's ``rows`` (columns: the keys of the first row)."""
+    manifest = out / "manifest.csv"
+    with open(manifest, "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    return manifest
+
+
 def write_dataset(
     out: str | os.PathLike,
     quick: bool = False,
@@ -167,13 +187,7 @@ def write_dataset(
         for j in range(members):
             V, F, kind = make_member(cls, j, quick, seed)
             rel = f"{cls}/{cls}_{j:02d}_{kind}.off"
-            # libigl's ASCII OFF keeps every digit (its ASCII PLY would round to ~5e-6)
-            igl.write_triangle_mesh(
-                str(out / rel),
-                np.ascontiguousarray(V),
-                np.ascontiguousarray(F, dtype=np.int64),
-                igl.FileEncoding.Ascii,
-            )
+            _write_off(out / rel, V, F)
             rows.append(
                 {
                     "path": rel,
@@ -184,12 +198,7 @@ def write_dataset(
                 }
             )
         print(f"dataset: class {cls} ({members} meshes)", file=sys.stderr, flush=True)
-    manifest = out / "manifest.csv"
-    with open(manifest, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    return manifest
+    return _write_manifest(out, rows)
 
 
 SHARED_CHOICE = (
@@ -251,18 +260,8 @@ def write_shared_dataset(
                 W, G = V, F
             W = rigid_motion(W, seed=s)
             rel = f"{cls}/{cls}_{j:02d}_{kind}.off"
-            igl.write_triangle_mesh(
-                str(out / rel),
-                np.ascontiguousarray(W),
-                np.ascontiguousarray(G, dtype=np.int64),
-                igl.FileEncoding.Ascii,
-            )
+            _write_off(out / rel, W, G)
             rows.append({"path": rel, "label": cls, "variant": kind})
     if not rows:
         return None
-    manifest = out / "manifest.csv"
-    with open(manifest, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=["path", "label", "variant"])
-        w.writeheader()
-        w.writerows(rows)
-    return manifest
+    return _write_manifest(out, rows)

@@ -72,39 +72,52 @@ def _rel_err(lam: np.ndarray, ref: np.ndarray) -> np.ndarray:
     return np.abs(lam - ref) / np.where(np.abs(ref) > 1e-8, np.abs(ref), 1.0)
 
 
+# (label, seam_loops kind, mesh, exact spectrum, has boundary): the surfaces with boundary are
+# checked with both boundary conditions
+_FLAT_SHAPES = (
+    (
+        "flat torus",
+        "torus",
+        flat_torus,
+        lambda a, b, chi, k, bc: flat_torus_eigenvalues(a, b, chi, k),
+        False,
+    ),
+    (
+        "flat cylinder",
+        "cylinder",
+        flat_cylinder,
+        lambda a, b, chi, k, bc: flat_cylinder_eigenvalues(a, b, chi[0], k, bc),
+        True,
+    ),
+    (
+        "flat Klein bottle",
+        "klein",
+        flat_klein_bottle,
+        lambda a, b, chi, k, bc: flat_klein_bottle_eigenvalues(a, b, chi, k),
+        False,
+    ),
+    (
+        "flat Möbius strip",
+        "moebius",
+        flat_moebius_strip,
+        lambda a, b, chi, k, bc: flat_moebius_eigenvalues(a, b, chi[0], k, bc),
+        True,
+    ),
+)
+
+
 def _flat_cases(res: int):
     a, b = 1.0, 1.3
     n1, n2 = res, int(round(res * 1.3)) // 2 * 2
-    yield (
-        "flat torus",
-        "neumann",
-        flat_torus(a, b, n1, n2),
-        seam_loops("torus", n1, n2),
-        lambda chi, k: flat_torus_eigenvalues(a, b, chi, k),
-    )
-    for bc in ("neumann", "dirichlet"):
-        yield (
-            f"flat cylinder ({bc})",
-            bc,
-            flat_cylinder(a, b, n1, n2),
-            seam_loops("cylinder", n1, n2),
-            lambda chi, k, bc=bc: flat_cylinder_eigenvalues(a, b, chi[0], k, bc),
-        )
-    yield (
-        "flat Klein bottle",
-        "neumann",
-        flat_klein_bottle(a, b, n1, n2),
-        seam_loops("klein", n1, n2),
-        lambda chi, k: flat_klein_bottle_eigenvalues(a, b, chi, k),
-    )
-    for bc in ("neumann", "dirichlet"):
-        yield (
-            f"flat Möbius strip ({bc})",
-            bc,
-            flat_moebius_strip(a, b, n1, n2),
-            seam_loops("moebius", n1, n2),
-            lambda chi, k, bc=bc: flat_moebius_eigenvalues(a, b, chi[0], k, bc),
-        )
+    for label, kind, mesh, exact, bounded in _FLAT_SHAPES:
+        for bc in ("neumann", "dirichlet") if bounded else ("neumann",):
+            yield (
+                f"{label} ({bc})" if bounded else label,
+                bc,
+                mesh(a, b, n1, n2),
+                seam_loops(kind, n1, n2),
+                lambda chi, k, exact=exact, bc=bc: exact(a, b, chi, k, bc),
+            )
 
 
 def validation_table(out: str | os.PathLike, quick: bool = False, k: int = K_VALID) -> pd.DataFrame:

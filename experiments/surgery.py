@@ -88,24 +88,9 @@ def close_handle(
     the old boundary loops untouched, is used; where no loop works at that width (a thin
     handle: the band would swallow it), the band is narrowed one ring at a time.
 
-    Parameters
-    ----------
-    V : (n, 3) float array
-    F : (m, 3) int array
-        Orientable, genus ≥ 1.
-    strength : int
-        Width of the removed band in vertex rings (at most).
-    rng : numpy.random.Generator
-        Unused (the shortest working loop is deterministic).
-
-    Returns
-    -------
-    V2, F2 : arrays
-
-    Raises
-    ------
-    TransformError
-        Genus 0, or no loop gives a valid result.
+    ``F``: Orientable, genus ≥ 1. ``strength``: Width of the removed band in vertex rings (at most).
+    ``rng``: Unused (the shortest working loop is deterministic). Raises
+    :class:`~experiments.mesh_edits.TransformError` genus 0, or no loop gives a valid result.
     """
     s = check_strength(strength)
     V, F = mesh_arrays(V, F)
@@ -198,23 +183,8 @@ def open_tunnel(
     distance plus two disk radii), with rings about one mean edge length apart; the rings
     interpolate the two boundary loops' shapes, matched with the least twist.
 
-    Parameters
-    ----------
-    V : (n, 3) float array
-    F : (m, 3) int array
-        Orientable.
-    strength : int
-    rng : numpy.random.Generator
-        Chooses ``p`` (re-drawn until the result is valid).
-
-    Returns
-    -------
-    V2, F2 : arrays
-
-    Raises
-    ------
-    TransformError
-        No valid tunnel in :data:`ATTEMPTS` draws.
+    ``F``: Orientable. ``rng``: Chooses ``p`` (re-drawn until the result is valid). Raises
+    :class:`~experiments.mesh_edits.TransformError` no valid tunnel in :data:`ATTEMPTS` draws.
     """
     s = check_strength(strength)
     V, F = mesh_arrays(V, F)

@@ -52,7 +52,7 @@ import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
 from descriptors.mesh.measure import edge_graph
-from descriptors.surfaces.perturbations import add_noise
+from descriptors.surfaces.perturbations import add_noise, axis_rotation
 from descriptors.surfaces.perturbations import remesh as subdivide_and_decimate
 from experiments.mesh_edits import (
     ATTEMPTS,
@@ -94,17 +94,6 @@ LOCAL_GAIN = 0.15
 
 
 # ---------------------------------------------------------------------------------------------
-# Helpers
-# ---------------------------------------------------------------------------------------------
-
-
-def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
-    a = axis / np.linalg.norm(axis)
-    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
-    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
-
-
-# ---------------------------------------------------------------------------------------------
 # Geometry-only transformations
 # ---------------------------------------------------------------------------------------------
 
@@ -114,20 +103,9 @@ def isometry(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Near-isometric bending by libigl ARAP with two handle regions.
 
-    Parameters
-    ----------
-    V : (n, 3) float array
-    F : (m, 3) int array
-    strength : int
-        1..5: the far handle turns by ``BEND_DEGREES × strength`` about the held handle's
-        centroid.
-    rng : numpy.random.Generator
-        Chooses the end of the principal axis that moves and the sense of the bend.
-
-    Returns
-    -------
-    V2, F2 : arrays
-        Bent positions, the same faces.
+    ``strength``: 1..5: the far handle turns by ``BEND_DEGREES × strength`` about the held handle's
+    centroid. ``rng``: Chooses the end of the principal axis that moves and the sense of the bend.
+    Returns: Bent positions, the same faces.
     """
     s = check_strength(strength)
     V, F = mesh_arrays(V, F)
@@ -145,9 +123,9 @@ def isometry(
     w = np.clip((t - lo) / (hi - lo), 0.0, 1.0)
     U0 = np.empty_like(V)
     for i in range(len(V)):
-        R = _rotation(bend_axis, angle * w[i])
+        R = axis_rotation(bend_axis, angle * w[i])
         U0[i] = pivot + R @ (V[i] - pivot)
-    R = _rotation(bend_axis, angle)
+    R = axis_rotation(bend_axis, angle)
     b = np.concatenate([fixed, moved]).astype(np.int64)
     bc = np.vstack([V[fixed], pivot + (V[moved] - pivot) @ R.T])
     data = igl.ARAPData()
@@ -164,17 +142,7 @@ def remesh(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Subdivide, jitter and decimate to ``REMESH_FRACTIONS[strength - 1]`` of the faces.
 
-    Parameters
-    ----------
-    V : (n, 3) float array
-    F : (m, 3) int array
-    strength : int
-    rng : numpy.random.Generator
-
-    Returns
-    -------
-    V2, F2 : arrays
-        A new triangulation of the same surface (same Euler characteristic).
+    Returns: A new triangulation of the same surface (same Euler characteristic).
     """
     s = check_strength(strength)
     V, F = mesh_arrays(V, F)
@@ -188,19 +156,7 @@ def remesh(
 def noise(
     V: np.ndarray, F: np.ndarray, strength: int, rng: np.random.Generator
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Gaussian noise along the normals, σ = ``NOISE_SIGMA × strength`` mean edge lengths.
-
-    Parameters
-    ----------
-    V : (n, 3) float array
-    F : (m, 3) int array
-    strength : int
-    rng : numpy.random.Generator
-
-    Returns
-    -------
-    V2, F2 : arrays
-    """
+    """Gaussian noise along the normals, σ = ``NOISE_SIGMA × strength`` mean edge lengths."""
     s = check_strength(strength)
     V, F = mesh_arrays(V, F)
     return add_noise(V, F, NOISE_SIGMA * s, seed=int(rng.integers(2**31))), F.copy()
@@ -211,17 +167,7 @@ def shot_noise(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Spikes: ``SHOT_FRACTION × strength`` of the vertices pushed out along their normals.
 
-    Parameters
-    ----------
-    V : (n, 3) float array
-    F : (m, 3) int array
-    strength : int
-    rng : numpy.random.Generator
-
-    Returns
-    -------
-    V2, F2 : arrays
-        Each chosen vertex moved by ``SHOT_AMPLITUDE`` mean edge lengths.
+    Returns: Each chosen vertex moved by ``SHOT_AMPLITUDE`` mean edge lengths.
     """
     s = check_strength(strength)
     V, F = mesh_arrays(V, F)
@@ -237,17 +183,7 @@ def scale(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Scaling about the origin by ``SCALE_FACTORS[strength - 1]``.
 
-    Parameters
-    ----------
-    V : (n, 3) float array
-    F : (m, 3) int array
-    strength : int
-    rng : numpy.random.Generator
-        Unused (the factor is fixed by the strength).
-
-    Returns
-    -------
-    V2, F2 : arrays
+    ``rng``: Unused (the factor is fixed by the strength).
     """
     s = check_strength(strength)
     V, F = mesh_arrays(V, F)
@@ -262,17 +198,7 @@ def local_scale(
     The factor falls off smoothly with the graph distance ``d`` from the centre:
     ``x ↦ c + (x − c)(1 + (σ − 1) w)``, ``w = (1 − (d/r)²)²`` inside radius ``r``.
 
-    Parameters
-    ----------
-    V : (n, 3) float array
-    F : (m, 3) int array
-    strength : int
-    rng : numpy.random.Generator
-        Chooses the centre.
-
-    Returns
-    -------
-    V2, F2 : arrays
+    ``rng``: Chooses the centre.
     """
     s = check_strength(strength)
     V, F = mesh_arrays(V, F)
@@ -296,24 +222,10 @@ def holes(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Cut ``strength`` small disks out of the surface.
 
-    Parameters
-    ----------
-    V : (n, 3) float array
-    F : (m, 3) int array
-    strength : int
-        Number of holes.
-    rng : numpy.random.Generator
-        Chooses the centres (re-drawn until the holes are apart and the mesh stays manifold).
-
-    Returns
-    -------
-    V2, F2 : arrays
-        ``strength`` more boundary loops than the input.
-
-    Raises
-    ------
-    TransformError
-        No valid set of centres in :data:`ATTEMPTS` draws.
+    ``strength``: Number of holes. ``rng``: Chooses the centres (re-drawn until the holes are apart
+    and the mesh stays manifold). Returns: ``strength`` more boundary loops than the input. Raises
+    :class:`~experiments.mesh_edits.TransformError` no valid set of centres in :data:`ATTEMPTS`
+    draws.
     """
     s = check_strength(strength)
     V, F = mesh_arrays(V, F)
@@ -347,17 +259,7 @@ def topology(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Change the genus: close a handle (genus ≥ 1) or open a tunnel (genus 0).
 
-    Parameters
-    ----------
-    V : (n, 3) float array
-    F : (m, 3) int array
-    strength : int
-    rng : numpy.random.Generator
-
-    Returns
-    -------
-    V2, F2 : arrays
-        β changed by ∓2.
+    Returns: β changed by ∓2.
     """
     info = valid_problem(*mesh_arrays(V, F)).info
     if info.genus:

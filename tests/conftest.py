@@ -6,7 +6,10 @@ import os
 import signal
 from pathlib import Path
 
+import igl
 import pytest
+
+from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
@@ -33,6 +36,14 @@ def shared_mesh(name: str) -> Path:
     path = MESHES / name
     if not path.is_file():
         pytest.fail(f"real mesh {name} not found in {MESHES} (set BUNDLEDNA_MESHES to override)")
+    return path
+
+
+def torus_mesh_file(folder: Path, nu: int, nv: int) -> Path:
+    """``folder/torus.off``: the torus of revolution R = 1, r = 0.4 on an ``nu × nv`` grid."""
+    V, F = torus_of_revolution(1.0, 0.4, nu, nv)
+    path = folder / "torus.off"
+    igl.write_triangle_mesh(str(path), V, F)
     return path
 
 

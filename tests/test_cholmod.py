@@ -77,15 +77,19 @@ def test_indefinite_matrix_is_refused_and_eigensolve_falls_back_to_superlu(probl
     assert r.factorization == "superlu"
 
 
+def _counting(real, calls):
+    """``real`` wrapped to record the shape of every matrix it is called with."""
+
+    def counted(C, *args, **kwargs):
+        calls.append(C.shape)
+        return real(C, *args, **kwargs)
+
+    return counted
+
+
 def test_bundles_share_one_analysis_per_process(problem, monkeypatch):
     made = []
-    real = cholmod.Analysis
-
-    def counting(C, lib=None):
-        made.append(C.shape)
-        return real(C, lib)
-
-    monkeypatch.setattr(cholmod, "Analysis", counting)
+    monkeypatch.setattr(cholmod, "Analysis", _counting(cholmod.Analysis, made))
     s = solve_bundles(problem, 10, "all", workers=1)
     assert len(s.bundles) == 4 and len(made) == 1
 
@@ -93,13 +97,7 @@ def test_bundles_share_one_analysis_per_process(problem, monkeypatch):
 def test_without_the_c_interface_cholespy_gives_the_same_spectra(problem, monkeypatch):
     ref = solve_bundles(problem, 12, "all", workers=1)
     used = []
-    real = cholespy_solver.factor
-
-    def counting(C, analyses=None):
-        used.append(C.shape)
-        return real(C, analyses)
-
-    monkeypatch.setattr(cholespy_solver, "factor", counting)
+    monkeypatch.setattr(cholespy_solver, "factor", _counting(cholespy_solver.factor, used))
     monkeypatch.setattr(factorization, "cholmod_backend", lambda: cholespy_solver)
     other = solve_bundles(problem, 12, "all", workers=1)
     assert len(used) == 4

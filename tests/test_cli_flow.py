@@ -11,15 +11,12 @@ import pytest
 
 from bundledna.cli import main
 from descriptors.surfaces.flat_nonorientable import flat_klein_bottle
-from descriptors.surfaces.torus_of_revolution import torus_of_revolution
+from tests.conftest import torus_mesh_file
 
 
 @pytest.fixture
 def torus_file(tmp_path):
-    V, F = torus_of_revolution(1.0, 0.4, 30, 12)
-    path = tmp_path / "torus.off"
-    igl.write_triangle_mesh(str(path), V, F)
-    return path
+    return torus_mesh_file(tmp_path, 30, 12)
 
 
 def spectrum_doc(capsys, *argv):

@@ -10,16 +10,12 @@ import numpy as np
 import pytest
 
 from bundledna.cli import main
-from descriptors.surfaces.torus_of_revolution import torus_of_revolution
-from tests.conftest import shared_mesh
+from tests.conftest import shared_mesh, torus_mesh_file
 
 
 @pytest.fixture(scope="module")
 def torus_off(tmp_path_factory):
-    V, F = torus_of_revolution(1.0, 0.4, 24, 10)
-    path = tmp_path_factory.mktemp("mesh") / "torus.off"
-    igl.write_triangle_mesh(str(path), V, F)
-    return path
+    return torus_mesh_file(tmp_path_factory.mktemp("mesh"), 24, 10)
 
 
 def test_csv_and_ply(torus_off, tmp_path, capsys):

@@ -4,21 +4,16 @@ from __future__ import annotations
 
 import json
 
-import igl
 import numpy as np
 import pytest
 
 from bundledna.cli import main
-from descriptors.surfaces.torus_of_revolution import torus_of_revolution
-from tests.conftest import shared_mesh
+from tests.conftest import shared_mesh, torus_mesh_file
 
 
 @pytest.fixture
 def torus_file(tmp_path):
-    V, F = torus_of_revolution(1.0, 0.4, 30, 12)
-    path = tmp_path / "torus.off"
-    igl.write_triangle_mesh(str(path), V, F)
-    return path
+    return torus_mesh_file(tmp_path, 30, 12)
 
 
 def check_contract(doc, k, beta, n_bundles):

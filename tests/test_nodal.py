@@ -183,34 +183,24 @@ def test_higher_order_torus(order):
     )
 
 
-@pytest.mark.parametrize("name", ["kitten.off", "eight.off"])
-def test_shared_meshes_all_bundles(name):
+@pytest.mark.parametrize(
+    "name, beta, count",
+    [
+        ("kitten.off", None, None),
+        ("eight.off", None, None),
+        # the 21 bundles with one or two active generators, and all 63 (slow)
+        pytest.param("genus3.off", 6, 21, id="genus3-low-weight"),
+        pytest.param("genus3.off", 6, None, id="genus3-all", marks=pytest.mark.slow),
+        # the 8 single-generator bundles (all 255 take ~50 s: the basis test below)
+        pytest.param("fertility.obj", 8, 8, id="fertility-single-generator"),
+    ],
+)
+def test_shared_mesh_bundles(name, beta, count):
     V, F = load_mesh(shared_mesh(name))
     problem = prepare(V, F)
-    _check_mesh(problem, nontrivial_chis(problem.beta, None))
-
-
-def test_genus3_low_weight_bundles():
-    """The 21 bundles with one or two active generators (all 63 in the slow test)."""
-    V, F = load_mesh(shared_mesh("genus3.off"))
-    problem = prepare(V, F)
-    assert problem.beta == 6
-    _check_mesh(problem, nontrivial_chis(6, 21))
-
-
-@pytest.mark.slow
-def test_genus3_all_bundles():
-    V, F = load_mesh(shared_mesh("genus3.off"))
-    problem = prepare(V, F)
-    _check_mesh(problem, nontrivial_chis(problem.beta, None))
-
-
-def test_fertility_single_generator_bundles():
-    """The 8 single-generator bundles (all 255 are in the slow test, ~50 s)."""
-    V, F = load_mesh(shared_mesh("fertility.obj"))
-    problem = prepare(V, F)
-    assert problem.beta == 8
-    _check_mesh(problem, nontrivial_chis(8, 8))
+    if beta is not None:
+        assert problem.beta == beta
+    _check_mesh(problem, nontrivial_chis(problem.beta, count))
 
 
 @pytest.mark.slow

@@ -16,7 +16,7 @@ from descriptors.bundles.problem import prepare
 from descriptors.bundles.solve import solve_bundles
 from descriptors.bundles.workers import BundleWorkerError, check_workers
 from descriptors.surfaces.genus_surface import genus_surface
-from tests.conftest import default_sigint
+from tests.conftest import default_sigint, torus_mesh_file
 
 K = 6
 
@@ -180,12 +180,7 @@ def test_solve_bundles_rejects_bad_workers(genus2):
 
 @pytest.fixture(scope="module")
 def torus_file(tmp_path_factory):
-    from descriptors.surfaces.torus_of_revolution import torus_of_revolution
-
-    V, F = torus_of_revolution(1.0, 0.4, 16, 8)
-    path = tmp_path_factory.mktemp("mesh") / "torus.off"
-    igl.write_triangle_mesh(str(path), V, F)
-    return path
+    return torus_mesh_file(tmp_path_factory.mktemp("mesh"), 16, 8)
 
 
 @pytest.mark.parametrize("command", ["spectrum", "hks", "cycles"])

@@ -157,6 +157,14 @@ def test_interrupted_run_keeps_completed_batches_and_resumes(dataset, tmp_path):
         np.testing.assert_allclose(x, y, rtol=1e-10)
 
 
+def _index_command(dataset, out, *options: str) -> list[str]:
+    """The ``index`` command line that builds ``dataset`` into ``out`` with :data:`PARAMS`."""
+    return [
+        "index", str(dataset), "--out", str(out), "--k", str(PARAMS.k),
+        "--descriptor", PARAMS.descriptor, "--no-progress", *options,
+    ]  # fmt: skip
+
+
 def test_lock_refuses_a_second_indexer(dataset, tmp_path):
     out = tmp_path / "idx"
     store = IndexStore(out)
@@ -165,18 +173,7 @@ def test_lock_refuses_a_second_indexer(dataset, tmp_path):
             build_index(dataset, out, PARAMS)
         # another process gets the same clear error, as a one-line CLI user error (exit 1)
         proc = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "bundledna.cli",
-                "index",
-                str(dataset),
-                "--out",
-                str(out),
-                "--k",
-                "6",
-                "--no-progress",
-            ],
+            [sys.executable, "-m", "bundledna.cli", *_index_command(dataset, out)],
             capture_output=True,
             text=True,
             timeout=120,
@@ -190,21 +187,7 @@ def test_lock_refuses_a_second_indexer(dataset, tmp_path):
 def test_cli_exit_status_and_summary(dataset, tmp_path, capsys):
     out = tmp_path / "idx"
     # one bad mesh among five: exit 0, the summary counts it
-    rc = main(
-        [
-            "index",
-            str(dataset),
-            "--out",
-            str(out),
-            "--k",
-            "6",
-            "--descriptor",
-            "multi",
-            "--no-progress",
-            "--json",
-            str(tmp_path / "s.json"),
-        ]
-    )
+    rc = main(_index_command(dataset, out, "--json", str(tmp_path / "s.json")))
     err = capsys.readouterr().err
     assert rc == 0
     assert "4 shapes indexed, 1 failed" in err and "failed: sphere/bad.off" in err
@@ -212,20 +195,7 @@ def test_cli_exit_status_and_summary(dataset, tmp_path, capsys):
     assert doc["indexed"] == 4 and doc["failed"] == 1
     assert doc["failures"][0]["id"] == "sphere/bad.off"
     # --strict: any failure is exit 1
-    rc = main(
-        [
-            "index",
-            str(dataset),
-            "--out",
-            str(out),
-            "--k",
-            "6",
-            "--descriptor",
-            "multi",
-            "--no-progress",
-            "--strict",
-        ]
-    )
+    rc = main(_index_command(dataset, out, "--strict"))
     assert rc == 1
     # nothing indexable: exit 1
     only_bad = tmp_path / "bad"

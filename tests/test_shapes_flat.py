@@ -139,48 +139,45 @@ def _check(fem, exact, wrong_list):
             assert not np.allclose(fem, wrong, rtol=RTOL, atol=1e-6)
 
 
-def test_flat_torus_spectra():
-    a, b, nx, ny = 1.0, 0.7, 60, 42
-    _, F, L = flat_torus(a, b, nx, ny)
+@pytest.mark.parametrize(
+    "kind, make, exact_spectrum, size",
+    [
+        ("torus", flat_torus, flat_torus_eigenvalues, (1.0, 0.7, 60, 42)),
+        ("klein", flat_klein_bottle, flat_klein_bottle_eigenvalues, (1.0, 0.8, 60, 48)),
+    ],
+)
+def test_flat_closed_spectra(kind, make, exact_spectrum, size):
+    a, b, nx, ny = size
+    _, F, L = make(a, b, nx, ny)
     chis = [(0, 0), (1, 0), (0, 1), (1, 1)]
-    exact = {c: flat_torus_eigenvalues(a, b, c, K_EIG) for c in chis}
+    exact = {c: exact_spectrum(a, b, c, K_EIG) for c in chis}
     for c in chis:
-        fem, _ = bundle_eigs(F, L, transition_set("torus", nx, ny, c), K_EIG)
+        fem, _ = bundle_eigs(F, L, transition_set(kind, nx, ny, c), K_EIG)
         _check(fem, exact[c], [exact[d] for d in chis if d != c])
 
 
-@pytest.mark.parametrize("bc", ["neumann", "dirichlet"])
-def test_flat_cylinder_spectra(bc):
-    a, h, nx, ny = 1.0, 0.6, 60, 36
-    _, F, L = flat_cylinder(a, h, nx, ny)
-    exact = {c: flat_cylinder_eigenvalues(a, h, c, K_EIG, bc) for c in (0, 1)}
-    for c in (0, 1):
-        fem, _ = bundle_eigs(
-            F, L, transition_set("cylinder", nx, ny, (c,)), K_EIG, dirichlet=bc == "dirichlet"
-        )
-        _check(fem, exact[c], [exact[1 - c]])
-
-
-def test_flat_klein_spectra():
-    a, b, nx, ny = 1.0, 0.8, 60, 48
-    _, F, L = flat_klein_bottle(a, b, nx, ny)
-    chis = [(0, 0), (1, 0), (0, 1), (1, 1)]
-    exact = {c: flat_klein_bottle_eigenvalues(a, b, c, K_EIG) for c in chis}
-    for c in chis:
-        fem, _ = bundle_eigs(F, L, transition_set("klein", nx, ny, c), K_EIG)
-        _check(fem, exact[c], [exact[d] for d in chis if d != c])
-    # Also against the naive (wrong) guess "torus spectrum with the same labels".
-    assert not np.allclose(exact[(1, 0)], flat_torus_eigenvalues(a, b, (1, 0), K_EIG))
+def test_flat_klein_is_not_the_torus():
+    # Against the naive (wrong) guess "torus spectrum with the same labels".
+    a, b = 1.0, 0.8
+    klein = flat_klein_bottle_eigenvalues(a, b, (1, 0), K_EIG)
+    assert not np.allclose(klein, flat_torus_eigenvalues(a, b, (1, 0), K_EIG))
 
 
 @pytest.mark.parametrize("bc", ["neumann", "dirichlet"])
-def test_flat_moebius_spectra(bc):
-    a, h, nx, ny = 1.5, 0.6, 75, 30
-    _, F, L = flat_moebius_strip(a, h, nx, ny)
-    exact = {c: flat_moebius_eigenvalues(a, h, c, K_EIG, bc) for c in (0, 1)}
+@pytest.mark.parametrize(
+    "kind, make, exact_spectrum, size",
+    [
+        ("cylinder", flat_cylinder, flat_cylinder_eigenvalues, (1.0, 0.6, 60, 36)),
+        ("moebius", flat_moebius_strip, flat_moebius_eigenvalues, (1.5, 0.6, 75, 30)),
+    ],
+)
+def test_flat_bounded_spectra(kind, make, exact_spectrum, size, bc):
+    a, h, nx, ny = size
+    _, F, L = make(a, h, nx, ny)
+    exact = {c: exact_spectrum(a, h, c, K_EIG, bc) for c in (0, 1)}
     for c in (0, 1):
         fem, _ = bundle_eigs(
-            F, L, transition_set("moebius", nx, ny, (c,)), K_EIG, dirichlet=bc == "dirichlet"
+            F, L, transition_set(kind, nx, ny, (c,)), K_EIG, dirichlet=bc == "dirichlet"
         )
         _check(fem, exact[c], [exact[1 - c]])
 

@@ -13,6 +13,7 @@ from descriptors.common.files import write_npz_atomic, write_text_atomic
 
 from ..output import write_json
 from .common import add_jobs_option, add_mesh_options, read_problem_from_args
+from .connection import add_connection_options, connection_hks_spectra, wants_connection
 
 FORMATS = (".csv", ".npz")
 
@@ -50,6 +51,7 @@ def register(sub) -> None:
         help="the HKS sum_k exp(-t lambda_k) |f_k(x)|^2 of one flat U(1) bundle instead of "
         "--bundle: a holonomy phase per generator (fraction of a turn, modulo 1)",
     )
+    add_connection_options(p)
     p.add_argument("--k", type=int, default=100, help="eigenpairs per bundle (default 100)")
     p.add_argument(
         "--order",
@@ -194,7 +196,9 @@ def run(args) -> int:
     t0 = time.perf_counter()
     problem = read_problem_from_args(args, bc=False)
     info = problem.info
-    if args.holonomy is not None:
+    if wants_connection(args):
+        spectra, chis = connection_hks_spectra(args, problem)
+    elif args.holonomy is not None:
         spectra, chis = _holonomy_spectra(args, problem)
     else:
         chis = select_bundles(args.bundle, info.beta, MAX_ALL_BETA)
@@ -209,7 +213,7 @@ def run(args) -> int:
     def progress(i, n, chi):
         print(f"  bundle {i + 1}/{n} chi={chi or '(none)'}", file=sys.stderr)
 
-    if args.holonomy is None:
+    if args.holonomy is None and not wants_connection(args):
         spectra = solve_bundles(problem, args.k, chis, progress=progress, workers=args.jobs)
     if times is None:
         times = common_auto_times(spectra, 10 if args.auto is None else args.auto)

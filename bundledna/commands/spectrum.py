@@ -13,6 +13,13 @@ from .common import (
     add_order_option,
     read_problem_from_args,
 )
+from .connection import add_connection_options, run_connection_spectrum, wants_connection
+from .solid import (
+    add_tetrahedralize_option,
+    read_solid_problem_from_args,
+    run_solid_spectrum,
+    wants_solid,
+)
 
 
 def register(sub) -> None:
@@ -39,6 +46,8 @@ def register(sub) -> None:
         "(fraction of a turn, modulo 1), in the order of the JSON's 'generators'; 0 and 1/2 "
         "are the real bundles; other phases need an orientable surface",
     )
+    add_connection_options(p)
+    add_tetrahedralize_option(p)
     add_bc_option(p)
     add_mesh_options(p)
     add_jobs_option(p)
@@ -62,8 +71,12 @@ def run(args) -> int:
     if args.k < 1:
         raise ValueError(f"--k must be positive, got {args.k}")
     t0 = time.perf_counter()
+    if wants_solid(args):
+        return run_solid_spectrum(args, read_solid_problem_from_args(args), t0)
     problem = read_problem_from_args(args)
     info = problem.info
+    if wants_connection(args):
+        return run_connection_spectrum(args, problem, t0)
     if args.holonomy is not None:
         return _run_holonomy(args, problem, t0)
     max_beta = MAX_ALL_BETA if args.max_beta is None else args.max_beta

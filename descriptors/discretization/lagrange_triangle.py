@@ -53,6 +53,12 @@ def _lattice_nodes(order: int) -> list[tuple[int, int, int]]:
     return nodes
 
 
+def node_barycentrics(order: int) -> np.ndarray:
+    """Barycentric coordinates of the local nodes of ``order``, (nl, 3), in the local order."""
+    check_order(order)
+    return np.array(_lattice_nodes(order), dtype=np.float64) / order
+
+
 def _poly_mul(p: dict, q: dict) -> dict:
     out: dict = {}
     for ea, ca in p.items():

@@ -30,15 +30,17 @@ Connections with curvature. The Levi-Civita connection of the tangent bundle and
 a U(1) connection with a magnetic field, is a transport per edge (a unit ``ρ_e``: the rotation
 between the frames of the edge's two faces, to the N-th power; or the field's phase) and a
 curvature per face (the angle ``Ω_f`` by which transport around the face fails to close: its
-share of the angle defect, or the flux through it). It keeps this form, in a new module beside
-:mod:`~descriptors.discretization.generator_phases`: per face and local node the transport from
-the node's frame into the face's frame, ``g(f, p)``, plus ``Ω_f``, and the local matrices of
-the connection inside the face, ``conj(g_p) g_q K_f(Ω_f)[p, q]`` with ``K_f(0) = K_f`` (e.g.
-curvature spread evenly over the face: Knöppel, Crane, Pinkall, Schröder, *Globally optimal
-direction fields*, 2013). Then the factors differ between the two faces at an edge and
-``K_f(Ω_f)`` is complex, so the entries are no longer trivial entries times one factor: such a
-bundle is assembled by summing its faces' local matrices on the same pattern, as the general
-path of :func:`~descriptors.discretization.assembly.discretize` sums the trivial ones.
+share of the angle defect, or the flux through it): a
+:class:`~descriptors.discretization.connection.Connection`. It keeps this form: per face and
+local node the transport from the node's frame into the face's frame, ``g(f, p)``
+(:func:`~descriptors.discretization.connection.node_gauge`), plus ``Ω_f``, and the local
+matrices of the connection inside the face, ``conj(g_p) g_q K_f(Ω_f)[p, q]`` with
+``K_f(0) = K_f`` (curvature spread evenly over the face, as in Knöppel, Crane, Pinkall,
+Schröder, *Globally optimal direction fields*, 2013:
+:mod:`~descriptors.discretization.connection_element`). Then the factors differ between the two
+faces at an edge and ``K_f(Ω_f)`` is complex, so the entries are no longer trivial entries times
+one factor: such a bundle is assembled by summing its faces' local matrices on the same pattern
+(:mod:`~descriptors.discretization.connection_assembly`).
 
 Tetrahedra. A tetrahedral element (a module beside
 :mod:`~descriptors.discretization.lagrange_triangle` with its own node layout) keeps the

@@ -241,10 +241,8 @@ def factor(C: sp.spmatrix, analyses=None) -> Factor:
 
     Raises
     ------
-    ImportError
-        If CHOLMOD cannot be used through this module.
-    ValueError
-        If ``C`` is not positive definite or CHOLMOD fails.
+    ImportError, ValueError
+        As :class:`Factor`.
     """
     low = Lower(C)  # one lower triangle for the pattern check and the factor
     return Factor(low, analyses.of(low, Analysis) if analyses is not None else None)

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from descriptors.surfaces.grid import check_grid, display_vertices, grid_cells, rectangle_lengths
+from descriptors.surfaces.grid import glued_grid
 from descriptors.surfaces.lattice_spectra import chi_bits, first_k
 
 __all__ = [
@@ -68,14 +68,12 @@ def flat_klein_bottle(
     for χ[1] = 0, n = 0, ``c = 1`` iff ``m + χ[0]`` is even (else 0). The two bundles with
     χ[1] = 1 are isospectral (the isometry y ↦ y + b/2 exchanges them).
     """
-    check_grid(nx, ny, even_ny=True)
-    I, J = grid_cells(nx, ny)
-    wrapped = I == nx
-    # The flipped gluing maps the rectangle node (nx, j) onto the vertex (0, ny - j).
-    Jc = np.where(wrapped, ny - J, J) % ny
-    F = (I % nx) * ny + Jc
-    L = rectangle_lengths(I, J, a / nx, b / ny)
-    return display_vertices(nx, ny, a / nx, b / ny), F.astype(np.int64), L
+
+    def vertex(I: np.ndarray, J: np.ndarray) -> np.ndarray:
+        # The flipped gluing maps the rectangle node (nx, j) onto the vertex (0, ny - j).
+        return (I % nx) * ny + np.where(I == nx, ny - J, J) % ny
+
+    return glued_grid(a, b, nx, ny, ny, vertex, even_ny=True)
 
 
 def flat_moebius_strip(
@@ -115,12 +113,12 @@ def flat_moebius_strip(
     with multiplicity ``1 if m = 0 else 2``, kept iff ``m + n + χ + δ`` is even
     (δ = 0 Neumann, 1 Dirichlet).
     """
-    check_grid(nx, ny, even_ny=True)
-    I, J = grid_cells(nx, ny)
-    Jc = np.where(I == nx, ny - J, J)
-    F = (I % nx) * (ny + 1) + Jc
-    L = rectangle_lengths(I, J, a / nx, h / ny)
-    return display_vertices(nx, ny + 1, a / nx, h / ny), F.astype(np.int64), L
+
+    def vertex(I: np.ndarray, J: np.ndarray) -> np.ndarray:
+        # the node (nx, j) is the vertex (0, ny - j); both boundary rows are kept
+        return (I % nx) * (ny + 1) + np.where(I == nx, ny - J, J)
+
+    return glued_grid(a, h, nx, ny, ny + 1, vertex, even_ny=True)
 
 
 def flat_klein_bottle_eigenvalues(a: float, b: float, chi: tuple[int, int], k: int) -> np.ndarray:

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from descriptors.surfaces.grid import check_grid, display_vertices, grid_cells, rectangle_lengths
+from descriptors.surfaces.grid import glued_grid
 from descriptors.surfaces.lattice_spectra import chi_bits, first_k
 
 __all__ = [
@@ -55,11 +55,7 @@ def flat_torus(a: float, b: float, nx: int, ny: int) -> tuple[np.ndarray, np.nda
     ``λ = 4π²((m + χ1/2)²/a² + (n + χ2/2)²/b²)``, ``m, n ∈ Z``
     (see :func:`flat_torus_eigenvalues`).
     """
-    check_grid(nx, ny)
-    I, J = grid_cells(nx, ny)
-    F = (I % nx) * ny + (J % ny)
-    L = rectangle_lengths(I, J, a / nx, b / ny)
-    return display_vertices(nx, ny, a / nx, b / ny), F.astype(np.int64), L
+    return glued_grid(a, b, nx, ny, ny, lambda I, J: (I % nx) * ny + (J % ny))
 
 
 def flat_cylinder(
@@ -89,11 +85,7 @@ def flat_cylinder(
     ``λ = (2π(m + χ/2)/a)² + (π n/h)²``, ``m ∈ Z``, with ``n ≥ 0`` for Neumann and ``n ≥ 1``
     for Dirichlet at both circles; mixed conditions give ``(π(n + 1/2)/h)²``, ``n ≥ 0``.
     """
-    check_grid(nx, ny)
-    I, J = grid_cells(nx, ny)
-    F = (I % nx) * (ny + 1) + J
-    L = rectangle_lengths(I, J, a / nx, h / ny)
-    return display_vertices(nx, ny + 1, a / nx, h / ny), F.astype(np.int64), L
+    return glued_grid(a, h, nx, ny, ny + 1, lambda I, J: (I % nx) * (ny + 1) + J)
 
 
 def flat_torus_eigenvalues(a: float, b: float, chi: tuple[int, int], k: int) -> np.ndarray:

@@ -13,9 +13,11 @@ the rectangle.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
-__all__ = ["grid_cells", "rectangle_lengths", "display_vertices", "check_grid"]
+__all__ = ["grid_cells", "rectangle_lengths", "display_vertices", "check_grid", "glued_grid"]
 
 
 def grid_cells(ncx: int, ncy: int) -> tuple[np.ndarray, np.ndarray]:
@@ -49,3 +51,40 @@ def check_grid(nx: int, ny: int, even_ny: bool = False) -> None:
         raise ValueError(f"need nx, ny >= 3 for a valid triangulation, got {nx}, {ny}")
     if even_ny and ny % 2:
         raise ValueError(f"ny must be even (the flip y -> h - y needs a middle row), got {ny}")
+
+
+def glued_grid(
+    width: float,
+    height: float,
+    nx: int,
+    ny: int,
+    nrow: int,
+    vertex: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    even_ny: bool = False,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(V, F, L)`` of the ``nx × ny`` grid of ``[0, width] × [0, height]`` glued by ``vertex``.
+
+    Parameters
+    ----------
+    width, height : float
+        Side lengths of the rectangle.
+    nx, ny : int
+        Cells along x and y (checked by :func:`check_grid`).
+    nrow : int
+        Vertices per column (``ny``, or ``ny + 1`` where the y sides are not glued).
+    vertex : callable
+        The gluing: maps the unwrapped grid-node indices ``(I, J)`` of :func:`grid_cells` to
+        the vertex indices ``i*nrow + j``.
+    even_ny : bool, optional
+        Require an even ``ny``.
+
+    Returns
+    -------
+    V, F, L : numpy.ndarray
+        Display coordinates (:func:`display_vertices`), int64 faces and intrinsic lengths.
+    """
+    check_grid(nx, ny, even_ny=even_ny)
+    I, J = grid_cells(nx, ny)
+    dx, dy = width / nx, height / ny
+    F = vertex(I, J).astype(np.int64)
+    return display_vertices(nx, nrow, dx, dy), F, rectangle_lengths(I, J, dx, dy)

@@ -20,6 +20,7 @@ __all__ = [
     "rigid_motion",
     "scale",
     "random_rotation",
+    "axis_rotation",
     "soup",
     "seam_split",
 ]
@@ -213,10 +214,27 @@ def random_rotation(rng: np.random.Generator, max_angle: float | None = None) ->
             Q[:, 0] = -Q[:, 0]
         return Q
     axis = rng.standard_normal(3)
-    axis /= np.linalg.norm(axis)
-    angle = rng.uniform(-max_angle, max_angle)
-    Kx = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    return np.eye(3) + np.sin(angle) * Kx + (1 - np.cos(angle)) * Kx @ Kx
+    return axis_rotation(axis, rng.uniform(-max_angle, max_angle))
+
+
+def axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    """The rotation by ``angle`` (radians) about ``axis`` (Rodrigues' formula).
+
+    Parameters
+    ----------
+    axis : numpy.ndarray
+        (3,) direction, any non-zero length.
+    angle : float
+        Counter-clockwise seen from the tip of ``axis``.
+
+    Returns
+    -------
+    numpy.ndarray
+        (3, 3) rotation matrix.
+    """
+    a = axis / np.linalg.norm(axis)
+    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
 
 
 def soup(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

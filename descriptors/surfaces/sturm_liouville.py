@@ -19,7 +19,8 @@ The module depends on numpy and scipy only.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
+from itertools import count
 
 import numpy as np
 import scipy.linalg
@@ -62,6 +63,43 @@ def _lagrange_reference(order: int, xi: np.ndarray) -> tuple[np.ndarray, np.ndar
     dpow = np.where(powers > 0, powers * xi[:, None] ** np.maximum(powers - 1, 0), 0.0)
     dphi = dpow @ coeffs
     return phi, dphi
+
+
+def _check_count(k: int, ndof: int) -> None:
+    """Raise ``ValueError`` unless a problem on ``ndof`` unknowns has ``k`` eigenvalues."""
+    if k < 1 or k > ndof:
+        raise ValueError(f"k must be in [1, {ndof}] for this discretization, got {k}")
+
+
+def _union_over_betas(
+    betas: Iterable[tuple[float, int]], solve: Callable[[float], np.ndarray], k: int
+) -> np.ndarray:
+    """The ``k`` smallest of the 1-D spectra ``solve(β)``, each repeated by its multiplicity.
+
+    ``betas`` yields ``(β, multiplicity)`` with ``|β|`` increasing; the 1-D spectra increase
+    with ``|β|`` (``β²/w`` grows), so once ``k`` values are in hand the first β whose lowest
+    eigenvalue is above the ``k``-th of them ends the search.
+    """
+    collected: list[np.ndarray] = []
+    found = 0
+    for beta, mult in betas:
+        vals = solve(beta)
+        if found >= k and vals[0] > np.sort(np.concatenate(collected))[k - 1]:
+            break
+        collected.append(np.repeat(vals, mult))
+        found += mult * len(vals)
+    return np.sort(np.concatenate(collected))[:k]
+
+
+def _torus_profile(R: float, r: float) -> tuple[Callable[[np.ndarray], np.ndarray], float]:
+    """The torus's profile circle by arc length: ``w(t) = R + r cos(t / r)`` and ``L = 2π r``."""
+    if not R > r > 0:
+        raise ValueError("need R > r > 0")
+
+    def weight(t: np.ndarray) -> np.ndarray:
+        return R + r * np.cos(t / r)
+
+    return weight, 2.0 * np.pi * r
 
 
 def sturm_liouville_matrices(
@@ -165,8 +203,7 @@ def sturm_liouville_eigenvalues(
     """
     A, B = sturm_liouville_matrices(w, L, beta, n_elements, antiperiodic, order)
     ndof = A.shape[0]
-    if k < 1 or k > ndof:
-        raise ValueError(f"k must be in [1, {ndof}] for this discretization, got {k}")
+    _check_count(k, ndof)
     if ndof <= _DENSE_LIMIT or k >= ndof - 1:
         vals = scipy.linalg.eigh(
             A.toarray(), B.toarray(), eigvals_only=True, subset_by_index=[0, k - 1]
@@ -214,22 +251,13 @@ def surface_of_revolution_eigenvalues(
     chi1, chi2 = (int(c) for c in chi)
     if chi1 not in (0, 1) or chi2 not in (0, 1):
         raise ValueError(f"chi entries must be 0 or 1, got {chi}")
-    collected: list[np.ndarray] = []
-    count = 0
-    j = 0
-    while True:
-        beta = j + 0.5 * chi1
-        vals = sturm_liouville_eigenvalues(w, L, beta, k, n_elements, bool(chi2), order)
-        if count >= k:
-            kth = np.sort(np.concatenate(collected))[k - 1]
-            # The 1-D spectra increase with β (β²/w grows), so no later β can contribute.
-            if vals[0] > kth:
-                break
-        mult = 1 if beta == 0 else 2
-        collected.append(np.repeat(vals, mult))
-        count += mult * len(vals)
-        j += 1
-    return np.sort(np.concatenate(collected))[:k]
+    # β = k + χ1/2: β = 0 once, β > 0 twice (cos βφ u and sin βφ u)
+    betas = ((j + 0.5 * chi1, 1 if j + 0.5 * chi1 == 0 else 2) for j in count())
+    return _union_over_betas(
+        betas,
+        lambda beta: sturm_liouville_eigenvalues(w, L, beta, k, n_elements, bool(chi2), order),
+        k,
+    )
 
 
 def torus_of_revolution_eigenvalues(
@@ -265,13 +293,8 @@ def torus_of_revolution_eigenvalues(
     numpy.ndarray
         (k,) ascending eigenvalues.
     """
-    if not R > r > 0:
-        raise ValueError("need R > r > 0")
-
-    def weight(t: np.ndarray) -> np.ndarray:
-        return R + r * np.cos(t / r)
-
-    return surface_of_revolution_eigenvalues(weight, 2.0 * np.pi * r, chi, k, n_elements, order)
+    weight, L = _torus_profile(R, r)
+    return surface_of_revolution_eigenvalues(weight, L, chi, k, n_elements, order)
 
 
 def quasi_periodic_sturm_liouville_eigenvalues(
@@ -298,8 +321,7 @@ def quasi_periodic_sturm_liouville_eigenvalues(
         raise ValueError("n_elements must be at least 3")
     A, B = sturm_liouville_matrices(w, L, beta, n_elements, False, order)
     ndof = A.shape[0]
-    if k < 1 or k > ndof:
-        raise ValueError(f"k must be in [1, {ndof}] for this discretization, got {k}")
+    _check_count(k, ndof)
     # Node 0 couples to the other nodes of the last element only through that element (with
     # at least 3 elements the first one shares no node with them), so re-phasing those
     # entries is the quasi-periodic assembly: H_pq = conj(g_p) g_q K_pq with g = e^{2πia}
@@ -330,24 +352,19 @@ def torus_of_revolution_u1_eigenvalues(
     ``e^{2πi a2}`` along the meridian. Separation gives ``e^{iβφ} u(t)`` with
     ``β ∈ Z + a1`` (each once) and ``u(L) = e^{2πi a2} u(0)``.
     """
-    if not R > r > 0:
-        raise ValueError("need R > r > 0")
+    weight, L = _torus_profile(R, r)
     a1, a2 = (float(x) % 1.0 for x in phases)
-
-    def weight(t: np.ndarray) -> np.ndarray:
-        return R + r * np.cos(t / r)
-
-    L = 2.0 * np.pi * r
-    collected: list[np.ndarray] = []
-    count = 0
-    # |β| in increasing order: a1, 1 - a1, 1 + a1, 2 - a1, ...
-    betas = sorted({abs(j + a1) for j in range(-k - 1, k + 2)})
-    for beta in betas:
-        vals = quasi_periodic_sturm_liouville_eigenvalues(weight, L, beta, k, n_elements, a2, order)
-        if count >= k and vals[0] > np.sort(np.concatenate(collected))[k - 1]:
-            break
-        # β and −β give the same 1-D problem; Z + a1 holds both only when a1 is 0 or ½
-        mult = sum(1 for j in range(-k - 1, k + 2) if np.isclose(abs(j + a1), beta))
-        collected.append(np.repeat(vals, mult))
-        count += mult * len(vals)
-    return np.sort(np.concatenate(collected))[:k]
+    js = range(-k - 1, k + 2)
+    # |β| in increasing order: a1, 1 - a1, 1 + a1, 2 - a1, ...; β and −β give the same 1-D
+    # problem, and Z + a1 holds both only when a1 is 0 or ½
+    betas = (
+        (beta, sum(1 for j in js if np.isclose(abs(j + a1), beta)))
+        for beta in sorted({abs(j + a1) for j in js})
+    )
+    return _union_over_betas(
+        betas,
+        lambda beta: quasi_periodic_sturm_liouville_eigenvalues(
+            weight, L, beta, k, n_elements, a2, order
+        ),
+        k,
+    )

@@ -1,0 +1,106 @@
+"""``bundledna spectrum SOLID``: the spectrum command on a tetrahedral mesh.
+
+The file's extension (:data:`descriptors.mesh.solid_readers.SOLID_FORMATS`) decides: a Gmsh,
+Medit, VTK or TetGen file is read as a solid (as is a closed surface with ``--tetrahedralize``,
+filled with tetrahedra by :mod:`descriptors.mesh.tetrahedralize`), and its bundles are solved by
+:mod:`descriptors.bundles.solid_solve`, into the same JSON document as a surface's, whose
+``mesh`` object describes the tetrahedra.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from ..output import write_json
+
+
+def add_tetrahedralize_option(p) -> None:
+    """``--tetrahedralize [EDGE]``: fill a closed surface with tetrahedra and solve the solid."""
+    from descriptors.mesh.tetrahedralize import DEFAULT_EDGE
+
+    p.add_argument(
+        "--tetrahedralize",
+        nargs="?",
+        const=DEFAULT_EDGE,
+        default=None,
+        type=float,
+        metavar="EDGE",
+        help="fill the closed surface MESH with tetrahedra (fTetWild, from the optional "
+        "wildmeshing package) of edge length EDGE times the bounding-box diagonal (default "
+        f"{DEFAULT_EDGE:g}) and compute the spectra of the solid",
+    )
+
+
+def wants_solid(args) -> bool:
+    """Whether a command's MESH is to be read as a solid."""
+    from descriptors.mesh.solid_readers import is_solid_path
+
+    return is_solid_path(args.mesh) or getattr(args, "tetrahedralize", None) is not None
+
+
+def read_solid_problem_from_args(args, bc: bool = True):
+    """The prepared solid of a command: its MESH argument and the options that apply to it."""
+    from descriptors.bundles.solid_problem import prepare_solid, read_solid_problem
+
+    if getattr(args, "holonomy", None) is not None:
+        raise ValueError("--holonomy applies to triangle meshes, not to tetrahedral ones")
+    options = {
+        "order": args.order,
+        "generators": args.generators,
+        "bc": args.bc if bc else "neumann",
+        "largest_component": args.largest_component,
+    }
+    if getattr(args, "tetrahedralize", None) is not None:
+        from descriptors.bundles.problem import load_mesh
+        from descriptors.mesh.tetrahedralize import tetrahedralize
+
+        V, F = load_mesh(args.mesh, largest_component=args.largest_component, weld=args.weld)
+        V, T = tetrahedralize(V, F, args.tetrahedralize)
+        return prepare_solid(V, T, **options)
+    if getattr(args, "weld", None) is not None:
+        raise ValueError("--weld applies to triangle meshes; a tetrahedral mesh is read as is")
+    return read_solid_problem(args.mesh, **options)
+
+
+def run_solid_spectrum(args, problem, t0: float) -> int:
+    """The rest of ``spectrum`` once the solid is prepared: solve, write the JSON, summarize."""
+    from descriptors.bundles.selection import MAX_ALL_BETA, select_bundles
+    from descriptors.bundles.solid_solve import solve_solid_bundles
+    from descriptors.mesh.readers import display_path
+
+    info = problem.info
+    max_beta = MAX_ALL_BETA if args.max_beta is None else args.max_beta
+    chis = select_bundles(args.bundles, info.beta, max_beta)
+    print(
+        f"{display_path(args.mesh)}: {info.vertices} vertices, {info.tetrahedra} tetrahedra, "
+        f"{info.boundary_components} boundary components (genus "
+        f"{', '.join(map(str, info.boundary_genus)) or '-'}), beta {info.beta}; "
+        f"{len(chis)} bundle(s), P{args.order}, k={args.k}",
+        file=sys.stderr,
+    )
+
+    def progress(i, n, chi):
+        print(f"  bundle {i + 1}/{n} chi={chi or '(none)'}", file=sys.stderr)
+
+    spectra = solve_solid_bundles(
+        problem,
+        args.k,
+        chis,
+        max_beta=max_beta,
+        progress=progress,
+        workers=args.jobs,
+        keep_eigenvectors=False,
+    )
+    doc = spectra.as_dict(path=str(args.mesh))
+    doc["seconds"] = time.perf_counter() - t0
+    write_json(doc, args.json)
+    worst = max(float(b.residuals.max()) for b in spectra.bundles)
+    print(
+        f"done in {doc['seconds']:.2f} s; lowest eigenvalue per bundle: "
+        + ", ".join(f"{b.chi or '-'}={b.eigenvalues[0]:.6g}" for b in spectra.bundles[:8])
+        + (" ..." if len(spectra.bundles) > 8 else "")
+        + f"; max residual {worst:.1e}",
+        file=sys.stderr,
+    )
+    return 0
