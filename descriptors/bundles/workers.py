@@ -9,6 +9,7 @@ and dies with its parent.
 from __future__ import annotations
 
 import os
+import time
 from contextlib import contextmanager
 
 import numpy as np
@@ -117,6 +118,11 @@ def _describe_deaths(processes) -> str:
     codes = set()
     for proc in processes:
         proc.join(timeout=1.0)
+        # the pool's manager thread may be reaping the same process: its exit status then
+        # reaches this Process object a moment later, and until then it reads None
+        deadline = time.monotonic() + 1.0
+        while proc.exitcode is None and time.monotonic() < deadline:
+            time.sleep(0.01)
         code = proc.exitcode
         if code is None or code == 0:
             continue
