@@ -54,6 +54,8 @@ def test_spectrum_of_a_solid_p2_dirichlet(solid_file, capsys):
         (["--order", "3"], "tetrahedral element order"),
         (["--holonomy", "0.25"], "triangle meshes"),
         (["--weld"], "triangle meshes"),
+        (["--tangent", "1"], "triangle meshes"),
+        (["--degree", "2"], "triangle meshes"),
     ],
 )
 def test_solid_options_that_do_not_apply(solid_file, capsys, extra, message):

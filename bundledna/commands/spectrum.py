@@ -72,6 +72,11 @@ def run(args) -> int:
         raise ValueError(f"--k must be positive, got {args.k}")
     t0 = time.perf_counter()
     if wants_solid(args):
+        if wants_connection(args):
+            raise ValueError(
+                "--tangent and --degree are for triangle meshes (surfaces); a solid has the "
+                "real bundles of --bundles"
+            )
         return run_solid_spectrum(args, read_solid_problem_from_args(args), t0)
     problem = read_problem_from_args(args)
     info = problem.info
