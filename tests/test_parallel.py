@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import descriptors.bundles.solve as spectra_mod
+import descriptors.bundles.workers as workers_mod
 from bundledna.cli import main
 from descriptors.bundles.problem import prepare
 from descriptors.bundles.solve import solve_bundles
@@ -157,7 +158,7 @@ def test_ctrl_c_while_the_pool_starts_leaves_no_worker(genus2, monkeypatch, sigi
 
 
 def test_no_fork_falls_back_to_serial(genus2, serial, monkeypatch, caplog):
-    monkeypatch.setattr(spectra_mod, "_fork_context", lambda: (None, "no fork here"))
+    monkeypatch.setattr(workers_mod, "fork_context", lambda: (None, "no fork here"))
     with caplog.at_level("WARNING", logger="descriptors.bundles.solve"):
         s = solve_bundles(genus2, K, ["0000", "1000"], workers=2)
     assert "serially: no fork here" in caplog.text

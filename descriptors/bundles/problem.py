@@ -23,8 +23,31 @@ from descriptors.topology.generators import Generators, tree_cotree
 BOUNDARY_CONDITIONS = ("neumann", "dirichlet")
 
 
+class DirichletNodes:
+    """What a prepared problem (surface or solid) does with its boundary conditions.
+
+    Needs ``discretization.n_dofs``, ``dirichlet_dofs`` and ``boundary_condition``.
+    """
+
+    def restrict(self, A: sp.spmatrix, B: sp.spmatrix):
+        """``A``, ``B`` without the Dirichlet nodes, and the kept nodes (None: all kept)."""
+        if not self.dirichlet_dofs.size:
+            return A, B, None
+        keep = np.setdiff1d(np.arange(self.discretization.n_dofs), self.dirichlet_dofs)
+        return A[keep][:, keep], B[keep][:, keep], keep
+
+    @property
+    def boundary_condition_label(self) -> str:
+        """``"neumann"``, ``"dirichlet"``, or the per-loop (per-component) list joined
+        by commas."""
+        bc = set(self.boundary_condition)
+        if len(bc) <= 1:
+            return next(iter(bc)) if bc else "neumann"
+        return ",".join(self.boundary_condition)
+
+
 @dataclass(frozen=True)
-class BundleProblem:
+class BundleProblem(DirichletNodes):
     """A validated mesh with everything its bundles share.
 
     Attributes
@@ -56,21 +79,6 @@ class BundleProblem:
     @property
     def beta(self) -> int:
         return self.generators.beta
-
-    def restrict(self, A: sp.spmatrix, B: sp.spmatrix):
-        """``A``, ``B`` without the Dirichlet nodes, and the kept nodes (None: all kept)."""
-        if not self.dirichlet_dofs.size:
-            return A, B, None
-        keep = np.setdiff1d(np.arange(self.discretization.n_dofs), self.dirichlet_dofs)
-        return A[keep][:, keep], B[keep][:, keep], keep
-
-    @property
-    def boundary_condition_label(self) -> str:
-        """``"neumann"``, ``"dirichlet"``, or the per-loop list joined by commas."""
-        bc = set(self.boundary_condition)
-        if len(bc) <= 1:
-            return next(iter(bc)) if bc else "neumann"
-        return ",".join(self.boundary_condition)
 
 
 def parse_boundary_condition(bc: str | Sequence[str], n_loops: int) -> tuple[str, ...]:

@@ -13,9 +13,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 
-from descriptors.bundles.problem import parse_boundary_condition
+from descriptors.bundles.problem import DirichletNodes, parse_boundary_condition
 from descriptors.discretization.solid_assembly import SolidDiscretization, discretize_solid
 from descriptors.mesh.solid_readers import read_solid
 from descriptors.mesh.solid_validate import SolidInfo, solid_info, validate_solid
@@ -27,7 +26,7 @@ from descriptors.topology.solid_generators import (
 
 
 @dataclass(frozen=True)
-class SolidProblem:
+class SolidProblem(DirichletNodes):
     """A validated tetrahedral mesh with everything its bundles share.
 
     Attributes
@@ -66,21 +65,6 @@ class SolidProblem:
         See :func:`descriptors.topology.solid_generators.solid_transition_set`.
         """
         return solid_transition_set(self.generators, chi)
-
-    def restrict(self, A: sp.spmatrix, B: sp.spmatrix):
-        """``A``, ``B`` without the Dirichlet nodes, and the kept nodes (None: all kept)."""
-        if not self.dirichlet_dofs.size:
-            return A, B, None
-        keep = np.setdiff1d(np.arange(self.discretization.n_dofs), self.dirichlet_dofs)
-        return A[keep][:, keep], B[keep][:, keep], keep
-
-    @property
-    def boundary_condition_label(self) -> str:
-        """``"neumann"``, ``"dirichlet"``, or the per-component list joined by commas."""
-        bc = set(self.boundary_condition)
-        if len(bc) <= 1:
-            return next(iter(bc)) if bc else "neumann"
-        return ",".join(self.boundary_condition)
 
 
 def prepare_solid(

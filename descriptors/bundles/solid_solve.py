@@ -10,7 +10,6 @@ their JSON form is the same document.
 
 from __future__ import annotations
 
-import logging
 import os
 from collections.abc import Sequence
 from dataclasses import replace
@@ -21,11 +20,9 @@ from descriptors.bundles.memory import check_memory
 from descriptors.bundles.selection import MAX_ALL_BETA, select_bundles
 from descriptors.bundles.solid_problem import SolidProblem, prepare_solid
 from descriptors.bundles.solve import BundleSpectrum, Spectra
-from descriptors.bundles.workers import check_workers, fork_context, solve_parallel
+from descriptors.bundles.workers import check_workers, run_bundles
 from descriptors.linalg.eigen import DENSE_LIMIT, eigensolve
 from descriptors.linalg.factorization import Analyses
-
-log = logging.getLogger(__name__)
 
 
 def solid_default_shift(problem: SolidProblem) -> float:
@@ -151,21 +148,7 @@ def solve_solid_bundles(
         "parent": os.getpid(),
         "solve_one": _solve_one,
     }
-    ctx = None
-    if n_workers > 1:
-        ctx, why = fork_context()
-        if ctx is None:
-            level = logging.INFO if workers is None else logging.WARNING
-            log.log(level, "solving %d bundles serially: %s", len(chis), why)
-    if ctx is None:
-        out = []
-        for i, chi in enumerate(chis):
-            if progress is not None:
-                progress(i, len(chis), chi)
-            out.append(_solve_one(state, chi))
-    else:
-        log.info("solving %d bundles in %d processes", len(chis), n_workers)
-        out = solve_parallel(chis, n_workers, ctx, state, progress)
+    out = run_bundles(chis, n_workers, workers, state, progress)
     return Spectra(problem, k, tuple(out))
 
 

@@ -8,7 +8,6 @@ and solves its bundles in one call.
 
 from __future__ import annotations
 
-import logging
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -18,14 +17,11 @@ import numpy as np
 from descriptors.bundles.memory import check_memory
 from descriptors.bundles.problem import BundleProblem, prepare
 from descriptors.bundles.selection import MAX_ALL_BETA, select_bundles
-from descriptors.bundles.workers import check_workers, solve_parallel
-from descriptors.bundles.workers import fork_context as _fork_context
+from descriptors.bundles.workers import check_workers, run_bundles
 from descriptors.linalg.eigen import DENSE_LIMIT, eigensolve
 from descriptors.linalg.factorization import Analyses
 from descriptors.linalg.result import EigenResult
 from descriptors.topology.classes import transition_set
-
-log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -286,22 +282,7 @@ def solve_bundles(
         "parent": os.getpid(),
         "solve_one": _solve_one,
     }
-    ctx = None
-    if n_workers > 1:
-        ctx, why = _fork_context()
-        if ctx is None:
-            # a warning only when processes were asked for: the default falls back quietly
-            level = logging.INFO if workers is None else logging.WARNING
-            log.log(level, "solving %d bundles serially: %s", len(chis), why)
-    if ctx is None:
-        out = []
-        for i, chi in enumerate(chis):
-            if progress is not None:
-                progress(i, len(chis), chi)
-            out.append(_solve_one(state, chi))
-    else:
-        log.info("solving %d bundles in %d processes", len(chis), n_workers)
-        out = solve_parallel(chis, n_workers, ctx, state, progress)
+    out = run_bundles(chis, n_workers, workers, state, progress)
     return Spectra(problem, k, tuple(out))
 
 

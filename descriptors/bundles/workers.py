@@ -8,6 +8,7 @@ and dies with its parent.
 
 from __future__ import annotations
 
+import logging
 import os
 import time
 from contextlib import contextmanager
@@ -16,6 +17,8 @@ import numpy as np
 
 from descriptors.common.machine import available_cores
 from descriptors.linalg.runtime import configure_process
+
+log = logging.getLogger(__name__)
 
 
 class BundleWorkerError(RuntimeError):
@@ -233,3 +236,29 @@ def solve_parallel(chis: list[str], workers: int, ctx, state: dict, progress) ->
                 writer.close()
             pool.shutdown(wait=True, cancel_futures=True)
     return out  # type: ignore[return-value]
+
+
+def run_bundles(
+    chis: list[str], n_workers: int, requested: int | None, state: dict, progress
+) -> list:
+    """``state["solve_one"](state, chi)`` for every bundle: serially, or in forked workers.
+
+    ``n_workers`` comes from :func:`check_workers` (``requested`` is what the caller asked
+    for: without fork, falling back to a serial run warns only when processes were asked for).
+    Results are in the order of ``chis``; ``progress(i, n, chi)`` is called once per bundle.
+    """
+    ctx = None
+    if n_workers > 1:
+        ctx, why = fork_context()
+        if ctx is None:
+            level = logging.INFO if requested is None else logging.WARNING
+            log.log(level, "solving %d bundles serially: %s", len(chis), why)
+    if ctx is None:
+        out = []
+        for i, chi in enumerate(chis):
+            if progress is not None:
+                progress(i, len(chis), chi)
+            out.append(state["solve_one"](state, chi))
+        return out
+    log.info("solving %d bundles in %d processes", len(chis), n_workers)
+    return solve_parallel(chis, n_workers, ctx, state, progress)
