@@ -5,8 +5,9 @@ The report is built by ``bundledna demo --tiny`` (seconds). The browser part run
 skipped otherwise. With ``?check=1`` the page's own script records each
 image's ``naturalWidth`` in ``<body data-imgcheck>`` after the load event; ``--dump-dom`` shows it.
 The page's first script keeps every uncaught error, failed resource and ``console.error`` call
-in ``<body data-errors>``, and the 3-D view records in ``<body data-view3d>`` that it was drawn
-and where, so a screenshot can be cut to the view.
+in ``<body data-errors>``, and the 3-D view and the direction-field view record in ``<body
+data-view3d>`` and ``<body data-fieldview>`` that they were drawn and where, so a screenshot can
+be cut to a view.
 """
 
 from __future__ import annotations
@@ -166,6 +167,8 @@ def test_browser_no_console_errors_and_view_drawn(report):
     assert not [ln for ln in console if "Uncaught" in ln or "Error:" in ln], console
     view = json.loads(body.get("data-view3d", "{}"))
     assert view.get("drawn") and view.get("webgl"), view
+    fields = json.loads(body.get("data-fieldview", "{}"))  # the direction-field view
+    assert fields.get("drawn") and fields["rect"][3] > 300, fields
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed")

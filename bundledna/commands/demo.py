@@ -55,6 +55,7 @@ def run(args) -> int:
     from experiments.figures import fig7_spectra, fig9_boundary, validation_table
     from experiments.outputs import write_json
     from experiments.report.build import build_report
+    from experiments.report.field_view import write_field_view
     from experiments.report.view3d import write_view
 
     if not args.verbose:
@@ -111,6 +112,10 @@ def run(args) -> int:
     _say("demo: interactive 3-D view (a bundle's eigenfunctions, zero sets and HKS)")
     write_view(out / "view3d", k=20 if args.tiny else 40)
     timings["view3d"] = time.perf_counter() - t
+    t = time.perf_counter()
+    _say("demo: interactive view of the smoothest vector, line and cross fields")
+    write_field_view(out / "fields", symmetries=(1, 4) if args.tiny else (1, 2, 4))
+    timings["fields"] = time.perf_counter() - t
     total = time.perf_counter() - t0
     timings["total"] = total
     write_json(

@@ -2,7 +2,7 @@
 
 :func:`build_report` looks for each study's JSON document below the output root and adds its
 section (:mod:`experiments.report.sections`) when it is there, in a fixed order: the 3-D view,
-retrieval, deformation, real meshes, validation, the paper's figures.
+the direction fields, retrieval, deformation, real meshes, validation, the paper's figures.
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ from descriptors.common.provenance import package_versions
 from experiments.report.html import esc, page
 from experiments.report.sections import (
     deformation_section,
+    field_view_section,
     figures_section,
     real_meshes_section,
     retrieval_section,
@@ -30,6 +31,7 @@ def build_report(
     """Write ``root/report.html`` from the experiment outputs found below ``root``.
 
     Looks for ``view3d/view3d.json`` (the interactive view, :mod:`experiments.report.view3d`),
+    ``fields/field_view.json`` (the direction fields, :mod:`experiments.report.field_view`),
     ``retrieval/*_retrieval.json``, ``deformation/*.json`` (the case documents),
     ``real/real_meshes.json``, ``figures/validation.json`` and ``figures/fig*.png``. Images are
     linked by relative paths; the plotly.js bundle is written next to the report.
@@ -47,6 +49,13 @@ def build_report(
     if v3.is_file():
         section, scripts = view3d_section(root, v3.parent, json.loads(v3.read_text()))
         parts.append(section)
+    fv = root / "fields" / "field_view.json"
+    if fv.is_file():
+        section, field_scripts = field_view_section(
+            root, fv.parent, json.loads(fv.read_text()), load_plotly=not scripts
+        )
+        parts.append(section)
+        scripts += field_scripts
     ret = sorted((root / "retrieval").glob("*_retrieval.json"))
     if ret:
         parts.append("<h2>Retrieval: baseline vs trivial vs multi-bundle Shape-DNA</h2>")

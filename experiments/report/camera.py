@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["view_direction", "view_frame", "up_rotation"]
+__all__ = ["view_direction", "view_frame", "up_rotation", "plotly_camera"]
 
 
 def view_direction(view: tuple[float, float]) -> np.ndarray:
@@ -41,3 +41,9 @@ def up_rotation(up: str) -> np.ndarray:
     if up not in rots:
         raise ValueError(f"up must be 'x', 'y' or 'z', got {up!r}")
     return rots[up]
+
+
+def plotly_camera(view: tuple[float, float]) -> dict:
+    """plotly's scene camera for matplotlib's ``(elev, azim)``, z up."""
+    eye = view_direction(view) * 2.1  # far enough to see the whole shape
+    return {"eye": dict(zip("xyz", map(float, eye), strict=True)), "up": {"x": 0, "y": 0, "z": 1}}

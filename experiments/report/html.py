@@ -98,7 +98,7 @@ def img(root: Path, path: Path, alt: str) -> str:
 def figure_script(figure_json: str, div_id: str = "view3d") -> str:
     """The ``<script>`` that draws a plotly figure JSON into ``div_id`` and records the result.
 
-    After every drawing (the first, and each redraw after a resize), ``<body data-view3d>``
+    After every drawing (the first, and each redraw after a resize), ``<body data-{div_id}>``
     holds ``{"drawn": true, "webgl": …, "rect": [left, top, width, height]}`` in page pixels,
     so a headless browser's DOM dump shows that the view was drawn and where.
     """
@@ -111,7 +111,8 @@ def figure_script(figure_json: str, div_id: str = "view3d") -> str:
         "  function record() {\n"
         "    var r = div.getBoundingClientRect();\n"
         "    var gl = !!document.createElement('canvas').getContext('webgl');\n"
-        "    document.body.setAttribute('data-view3d', JSON.stringify({drawn: true, webgl: gl,\n"
+        f"    document.body.setAttribute('data-{div_id}', JSON.stringify({{drawn: true,\n"
+        "      webgl: gl,\n"
         "      rect: [r.left + window.scrollX, r.top + window.scrollY, r.width, r.height]}));\n"
         "  }\n"
         "  Plotly.newPlot(div, fig.data, fig.layout, config).then(function () {\n"

@@ -288,6 +288,56 @@ def view3d_section(root: Path, folder: Path, doc: dict) -> tuple[str, str]:
     return html_text, scripts
 
 
+def field_view_section(
+    root: Path, folder: Path, doc: dict, load_plotly: bool = True
+) -> tuple[str, str]:
+    """HTML of the interactive direction-field view, and the ``<script>`` tags that draw it.
+
+    With ``load_plotly`` the scripts begin by loading the plotly.js bundle next to the report
+    (written when missing); without, an earlier section of the page has loaded it.
+    """
+    offline = require("plotly.offline", "experiments", "the report's interactive field view")
+
+    scripts = ""
+    if load_plotly:
+        bundle = root / "plotly.min.js"
+        js = offline.get_plotlyjs()
+        if not bundle.is_file() or bundle.stat().st_size != len(js.encode("utf-8")):
+            bundle.write_text(js, encoding="utf-8")
+        scripts = '<script src="plotly.min.js"></script>'
+    rows = [
+        {
+            "N": n,
+            "λ·area": f"{f['eigenvalue_times_area']:.3f}",
+            "singularities": f["singularities"],
+            "indices": ", ".join(f"{i:+g}" for i in f["indices"]),
+            "index sum": f"{f['index_sum']:g}",
+        }
+        for n, f in doc["fields"].items()
+    ]
+    chi = doc["euler_characteristic"]
+    sums_ok = all(abs(f["index_sum"] - chi) < 1e-9 for f in doc["fields"].values())
+    text = (
+        f"<p>{esc(doc['mesh'])} ({doc['vertices']} vertices, χ = {chi}): the globally "
+        "smoothest N-direction fields, the lowest eigenvectors of the connection Laplacian of "
+        "the N-th power of the tangent bundle (N = 1 vector field, 2 line field, 4 cross "
+        "field). Singularities are marked red (positive index) and blue (negative); their "
+        "indices add up to χ "
+        + ("for every N, as Poincaré–Hopf requires" if sums_ok else "<b>not</b> for every N")
+        + ". Drawn at "
+        + ("every vertex" if doc["drawn_every"] == 1 else f"every {doc['drawn_every']}th vertex")
+        + "; the dropdown switches N, the legend the layers. Drag to rotate, scroll to zoom.</p>"
+    )
+    fig_json = (folder / doc["files"]["figure"]).read_text(encoding="utf-8")
+    html_text = (
+        "<h2>Smoothest direction fields</h2>"
+        + text
+        + table(rows, ["N", "λ·area", "singularities", "indices", "index sum"])
+        + "<div id='fieldview' style='height:620px'></div>"
+    )
+    return html_text, scripts + figure_script(fig_json, "fieldview")
+
+
 def real_meshes_section(root: Path, folder: Path, doc: dict) -> str:
     """HTML of the real-mesh section of the demo report, sentences from the numbers."""
     rows = doc["meshes"]

@@ -41,7 +41,7 @@ from descriptors.signatures.zero_sets import bundle_zero_set
 from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 from experiments.data import MESHES
 from experiments.outputs import write_json
-from experiments.report.camera import up_rotation, view_direction
+from experiments.report.camera import plotly_camera, up_rotation
 
 __all__ = ["bundle_view", "write_view"]
 
@@ -77,12 +77,6 @@ def _lines(polylines, V: np.ndarray, vn: np.ndarray, lift: float) -> dict:
 def _typed(a: np.ndarray) -> dict:
     """plotly.js's typed-array form (base64 float32) of an array, for restyle arguments."""
     return {"dtype": "f4", "bdata": base64.b64encode(np.asarray(a, np.float32).tobytes()).decode()}
-
-
-def _camera(view: tuple[float, float]) -> dict:
-    """plotly camera for matplotlib's ``(elev, azim)``, z up."""
-    eye = view_direction(view) * 2.1  # far enough to see the whole shape
-    return {"eye": dict(zip("xyz", map(float, eye), strict=True)), "up": {"x": 0, "y": 0, "z": 1}}
 
 
 def bundle_view(
@@ -304,7 +298,7 @@ def bundle_view(
             yaxis=hidden,
             zaxis=hidden,
             aspectmode="data",
-            camera=_camera(view),
+            camera=plotly_camera(view),
             dragmode="turntable",
         ),
         legend=dict(
