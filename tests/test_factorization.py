@@ -48,14 +48,42 @@ def test_every_backend_solves_vectors_and_blocks(backend):
     assert fac.solves == 4 and fac.factor_seconds > 0.0
 
 
-def test_a_complex_hermitian_matrix_goes_through_its_real_embedding():
+def _hermitian_grid() -> sp.csc_matrix:
     C = grid_laplacian().astype(complex)
-    C = (C + 0.003j * (sp.eye(C.shape[0], k=1) - sp.eye(C.shape[0], k=-1))).tocsc()
+    return (C + 0.003j * (sp.eye(C.shape[0], k=1) - sp.eye(C.shape[0], k=-1))).tocsc()
+
+
+def test_cholmod_factorizes_a_complex_hermitian_matrix_itself():
+    C = _hermitian_grid()
     fac = factorize(C)
-    assert fac.embedded and fac.kind == "cholmod"
+    assert not fac.embedded and fac.kind == "cholmod"
     b = np.random.default_rng(1).standard_normal(C.shape[0]) * (1 + 1j)
     x = fac.solve(b)
     assert np.iscomplexobj(x) and np.abs(C @ x - b).max() < 1e-10 * np.abs(b).max()
+    R = np.random.default_rng(2).standard_normal((C.shape[0], 5)) * (1 - 2j)
+    X = fac.solve(R)
+    assert X.shape == R.shape and np.abs(C @ X - R).max() < 1e-10 * np.abs(R).max()
+    assert fac.solves == 6
+
+
+def test_a_complex_matrix_goes_through_its_real_embedding_without_a_complex_backend():
+    C = _hermitian_grid()
+    fac = factorize(C, "superlu")
+    assert fac.embedded and fac.kind == "superlu"
+    b = np.random.default_rng(1).standard_normal(C.shape[0]) * (1 + 1j)
+    x = fac.solve(b)
+    assert np.iscomplexobj(x) and np.abs(C @ x - b).max() < 1e-10 * np.abs(b).max()
+
+
+def test_a_complex_factor_shares_the_analysis_of_its_real_pattern():
+    C = _hermitian_grid()
+    analyses = Analyses()
+    real = factorize(C.real.tocsc(), analyses=analyses)
+    cplx = factorize(C, analyses=analyses)
+    assert len(analyses) == 1
+    b = np.random.default_rng(3).standard_normal(C.shape[0])
+    assert np.abs(C.real @ real.solve(b) - b).max() < 1e-10 * np.abs(b).max()
+    assert np.abs(C @ cplx.solve(b) - b).max() < 1e-10 * np.abs(b).max()
 
 
 def test_the_choice_and_its_errors():

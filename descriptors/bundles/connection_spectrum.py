@@ -40,7 +40,6 @@ from descriptors.discretization.magnetic import magnetic_connection
 from descriptors.discretization.tangent_connection import levi_civita
 from descriptors.discretization.transport import phase_gauge, transition_gauge
 from descriptors.linalg.eigen import DENSE_LIMIT, eigensolve
-from descriptors.linalg.hermitian import real_embedding
 from descriptors.linalg.result import EigenResult, EigenSolverError
 from descriptors.topology.classes import transition_set
 
@@ -252,8 +251,7 @@ def connection_spectrum(
         )
     sigma = default_shift(problem) if shift is None else shift
     if nr > DENSE_LIMIT:
-        C = real_embedding(A) if np.iscomplexobj(A) else A
-        check_memory(C, k=2 * k, what="the connection Laplacian")
+        check_memory(A, k=k, what="the connection Laplacian")
     res = eigensolve(A, B, k, sigma, factorization=factorization, **eigen_options)
     X = None
     if keep_eigenvectors:

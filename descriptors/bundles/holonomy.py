@@ -35,7 +35,6 @@ from descriptors.discretization.generator_phases import (
     holonomy_structure,
 )
 from descriptors.linalg.eigen import DENSE_LIMIT, eigensolve
-from descriptors.linalg.hermitian import real_embedding
 from descriptors.linalg.result import EigenResult, EigenSolverError
 
 # Phases closer than this to 0 or ½ (mod 1) count as real.
@@ -233,8 +232,7 @@ def holonomy_spectrum(
         )
     sigma = default_shift(problem) if shift is None else shift
     if A.shape[0] > DENSE_LIMIT:
-        # the factorization is of the real embedding: 2n unknowns, twice the entries
-        check_memory(real_embedding(A), k=2 * k, what="the real embedding of the U(1) bundle")
+        check_memory(A, k=k, what="the U(1) bundle's A - sigma B")
     res = eigensolve(A, B, k, sigma, factorization=factorization, **eigen_options)
     lam, X = res.eigenvalues, None
     if keep_eigenvectors:

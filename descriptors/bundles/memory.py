@@ -3,11 +3,13 @@
 The size of CHOLMOD's factorization of an ``n × n`` FE matrix with ``nnz`` stored entries is
 estimated as ``FILL_PER_NLOGN · n log2 n + BYTES_PER_NNZ · nnz`` bytes (nested-dissection fill
 of a 2-D mesh graph grows like n log n; the second term is CHOLMOD's copy of the matrix and
-its workspace). The constants are a least-squares fit of cholespy's measured peak-RSS increase
-on ten matrices (P1–P3, 10k–270k unknowns, spheres, tori and the scanned hand.off): the
-estimate was within −16 % … +38 % of the measurement on every one (docs/robustness.md), so
-:func:`check_memory` refuses only when the estimate times :data:`SAFETY` exceeds
-``MemAvailable`` of ``/proc/meminfo``.
+its workspace); a complex Hermitian matrix, factorized in complex arithmetic with the same
+pattern and kept supernodal, takes :data:`COMPLEX_FACTOR` times the bytes (1.51× on a 200k torus's
+tangent bundle: 245 vs 163 MiB). The constants are a least-squares fit of cholespy's measured
+peak-RSS increase on ten matrices (P1–P3, 10k–270k unknowns, spheres, tori and the scanned
+hand.off): the estimate was within −16 % … +38 % of the measurement on every one
+(docs/robustness.md), so :func:`check_memory` refuses only when the estimate times
+:data:`SAFETY` exceeds ``MemAvailable`` of ``/proc/meminfo``.
 """
 
 from __future__ import annotations
@@ -26,6 +28,8 @@ log = logging.getLogger(__name__)
 # of P1-P3 meshes, 10k-480k unknowns (docs/robustness.md).
 FILL_PER_NLOGN = 61.2
 BYTES_PER_NNZ = 22.4
+# a complex supernodal factor against a real one converted to simplicial, same pattern
+COMPLEX_FACTOR = 1.5
 # The estimate underestimated the measured peak by up to 21 %; refuse at 1.5x to be safe.
 SAFETY = 1.5
 
@@ -48,7 +52,7 @@ def estimate_factor_memory(A) -> int:
     Parameters
     ----------
     A : sparse (n, n)
-        The matrix to factorize (both triangles stored, as assembled).
+        The matrix to factorize (both triangles stored, as assembled), real or complex.
 
     Returns
     -------
@@ -57,7 +61,8 @@ def estimate_factor_memory(A) -> int:
         triangle meshes, accurate to about −16 % … +38 %.
     """
     n = int(A.shape[0])
-    return int(FILL_PER_NLOGN * n * np.log2(max(n, 2)) + BYTES_PER_NNZ * int(A.nnz))
+    words = COMPLEX_FACTOR if np.iscomplexobj(A.data) else 1.0
+    return int(words * (FILL_PER_NLOGN * n * np.log2(max(n, 2)) + BYTES_PER_NNZ * int(A.nnz)))
 
 
 def estimate_solver_memory(A, k: int = 0) -> int:
@@ -65,14 +70,15 @@ def estimate_solver_memory(A, k: int = 0) -> int:
 
     The workspace is the larger of ARPACK's basis of ``max(2k + 1, 20)`` vectors and the
     block method's: ``2k + 6b`` vectors (blocks of ``b = 4``) in double precision and again
-    in single precision.
+    in single precision (twice the bytes for a complex matrix).
     """
     n = int(A.shape[0])
     if not k:
         return estimate_factor_memory(A)
+    words = 2 if np.iscomplexobj(A.data) else 1
     arpack = 8 * max(2 * k + 1, 20)
     block = 12 * (2 * k + 6 * DEFAULT_BLOCK)
-    return estimate_factor_memory(A) + n * (max(arpack, block) + 8 * k)
+    return estimate_factor_memory(A) + words * n * (max(arpack, block) + 8 * k)
 
 
 def check_memory(A, available: int | None = None, k: int = 0, what: str = "A - sigma B") -> int:

@@ -9,9 +9,13 @@ share one sparsity pattern, so this module calls CHOLMOD directly (ctypes, throu
   (:func:`descriptors.linalg.metis.metis_order`) and a supernodal symbolic factorization,
   reused by every factorization with that pattern;
 - per matrix (:class:`Factor`), a supernodal numeric factorization, which runs in dense
-  blocks through the BLAS, converted to a simplicial LL' factor with the zeros of relaxed
-  amalgamation removed: CHOLMOD solves a few right-hand sides faster with a simplicial
-  factor than with a supernodal one, whose solve works through the BLAS on small blocks.
+  blocks through the BLAS. A real factor is converted to a simplicial LL' factor with the
+  zeros of relaxed amalgamation removed: CHOLMOD solves a few real right-hand sides faster
+  with a simplicial factor than with a supernodal one, whose solve works through the BLAS on
+  small blocks. A complex Hermitian matrix is factorized as it is, in complex arithmetic, and
+  kept supernodal: its complex simplicial solve is the slow one, while the supernodal solve
+  runs in complex BLAS and beats the real embedding of twice the size, whose factor holds
+  twice the numbers (docs/benchmarks.md).
 
 The BLAS that CHOLMOD's calls reach depends on what was loaded before cholespy
 (:mod:`descriptors.linalg.runtime`). Measurements: docs/benchmarks.md.
@@ -25,6 +29,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from descriptors.linalg.cholmod_library import (
+    COMPLEX,
     DOUBLE,
     GIVEN,
     INT,
@@ -44,8 +49,12 @@ NAME = "cholmod"
 LIBRARY = "cholmod"
 DESCRIPTION = (
     "CHOLMOD (in cholespy) through its C interface: METIS ordering and symbolic analysis "
-    "once per sparsity pattern, supernodal numeric factorization, simplicial solves"
+    "once per sparsity pattern, supernodal numeric factorization, simplicial solves "
+    "(supernodal for complex Hermitian matrices)"
 )
+
+# the backend factorizes complex Hermitian matrices itself (no real embedding)
+COMPLEX_NATIVE = True
 
 _P = ct.POINTER
 
@@ -82,6 +91,7 @@ class Lower:
     Parameters
     ----------
     C : sparse (n, n)
+        Real symmetric or complex Hermitian.
     """
 
     def __init__(self, C: sp.spmatrix):
@@ -89,13 +99,16 @@ class Lower:
         L.sort_indices()
         self.n = L.shape[0]
         self.shape = L.shape
+        self.complex = np.iscomplexobj(L.data)
         self.indptr = np.ascontiguousarray(L.indptr, dtype=np.int32)
         self.indices = np.ascontiguousarray(L.indices, dtype=np.int32)
-        self.data = np.ascontiguousarray(L.data, dtype=np.float64)
+        dtype = np.complex128 if self.complex else np.float64
+        self.data = np.ascontiguousarray(L.data, dtype=dtype)
         n = self.n
         p, i, x = (a.ctypes.data for a in (self.indptr, self.indices, self.data))
+        xtype = COMPLEX if self.complex else REAL
         # points into the arrays above, which live as long as this object
-        self.sparse = Sparse(n, n, L.nnz, p, i, None, x, None, -1, INT, REAL, DOUBLE, 1, 1)
+        self.sparse = Sparse(n, n, L.nnz, p, i, None, x, None, -1, INT, xtype, DOUBLE, 1, 1)
 
     def same_pattern(self, other: Lower) -> bool:
         return np.array_equal(self.indptr, other.indptr) and np.array_equal(
@@ -162,7 +175,7 @@ class Analysis:
 
 
 class Factor:
-    """Numeric Cholesky factor of a symmetric positive definite matrix.
+    """Numeric Cholesky factor of a real symmetric or complex Hermitian positive definite matrix.
 
     Parameters
     ----------
@@ -186,6 +199,10 @@ class Factor:
         self.lib = lib = analysis.lib
         self.session = _Session(lib)
         self.n = low.n
+        self.complex = low.complex
+        if self.complex:  # stays supernodal (module docstring)
+            self.session.c.final_super = 1
+            self.session.c.final_resymbol = 0
         c = ct.byref(self.session.c)
         self.factor = lib.cholmod_copy_factor(analysis.symbolic, c)
         if not self.factor:
@@ -199,11 +216,14 @@ class Factor:
         self._X, self._Y, self._E = _P(Dense)(), _P(Dense)(), _P(Dense)()
 
     def solve(self, b: np.ndarray) -> np.ndarray:
-        """``C⁻¹ b`` for a vector or an (n, m) block (returned C-ordered)."""
+        """``C⁻¹ b`` for a vector or an (n, m) block (returned C-ordered; complex for a complex
+        factor)."""
         one = b.ndim == 1
-        Bf = np.asfortranarray(b.reshape(self.n, -1), dtype=np.float64)
+        dtype = np.complex128 if self.complex else np.float64
+        Bf = np.asfortranarray(b.reshape(self.n, -1), dtype=dtype)
         m = Bf.shape[1]
-        B = Dense(self.n, m, self.n * m, self.n, Bf.ctypes.data, None, REAL, DOUBLE)
+        xtype = COMPLEX if self.complex else REAL
+        B = Dense(self.n, m, self.n * m, self.n, Bf.ctypes.data, None, xtype, DOUBLE)
         c = ct.byref(self.session.c)
         ok = self.lib.cholmod_solve2(
             SOLVE_A, self.factor, ct.byref(B), None, ct.byref(self._X), None,
@@ -211,7 +231,10 @@ class Factor:
         )  # fmt: skip
         if not ok:
             raise RuntimeError(f"CHOLMOD solve failed (status {self.session.c.status})")
-        X = np.ctypeslib.as_array(ct.cast(self._X.contents.x, _P(ct.c_double)), shape=(m, self.n))
+        parts = 2 if self.complex else 1
+        X = np.ctypeslib.as_array(
+            ct.cast(self._X.contents.x, _P(ct.c_double)), shape=(m, self.n * parts)
+        ).view(dtype)
         return X[0].copy() if one else np.ascontiguousarray(X.T)
 
     def __del__(self):
@@ -231,11 +254,12 @@ class Factor:
 
 
 def factor(C: sp.spmatrix, analyses=None) -> Factor:
-    """The numeric factor of a real symmetric positive definite ``C`` (the backend's entry).
+    """The numeric factor of a positive definite ``C`` (the backend's entry).
 
     Parameters
     ----------
     C : sparse (n, n)
+        Real symmetric or complex Hermitian.
     analyses : descriptors.linalg.factorization.Analyses, optional
         Analyses kept between calls: a pattern seen before skips ordering and analysis.
 

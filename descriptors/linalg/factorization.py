@@ -2,12 +2,14 @@
 
 A *backend* is a module that factors a real symmetric matrix: ``factor(C, analyses)`` returns
 an object whose ``solve(b)`` gives ``C⁻¹ b`` for a vector or a block, and ``NAME``,
-``LIBRARY`` and ``DESCRIPTION`` say what it is. :class:`Factorization` puts one to use: it
-factorizes a real symmetric matrix, or a complex Hermitian one through its real embedding
-(:mod:`descriptors.linalg.hermitian`), and counts and times the solves. The backends:
+``LIBRARY`` and ``DESCRIPTION`` say what it is; one with ``COMPLEX_NATIVE = True`` factors
+complex Hermitian matrices too. :class:`Factorization` puts one to use: it factorizes a real
+symmetric matrix, or a complex Hermitian one (natively, or through its real embedding,
+:mod:`descriptors.linalg.hermitian`), and counts and times the solves. The backends:
 
 - ``"cholmod"`` (:mod:`descriptors.linalg.cholmod`): CHOLMOD's C interface in cholespy's
-  library, one ordering and symbolic analysis per sparsity pattern kept in :class:`Analyses`;
+  library, one ordering and symbolic analysis per sparsity pattern kept in :class:`Analyses`,
+  complex Hermitian matrices in complex arithmetic;
 - ``"cholespy"`` (:mod:`descriptors.linalg.cholespy_solver`): cholespy's class, when that C
   interface cannot be used;
 - ``"superlu"`` (:mod:`descriptors.linalg.superlu`): without cholespy, for matrices CHOLMOD
@@ -151,8 +153,9 @@ def backend_info() -> dict:
 class Factorization:
     """Solves with a matrix factorized once, counting the solves (columns) and their time.
 
-    A complex Hermitian ``C`` is factorized through its real embedding; ``solve`` then takes
-    and returns complex arrays.
+    A complex Hermitian ``C`` is factorized by the backend itself when it can
+    (``COMPLEX_NATIVE``), else through its real embedding; ``solve`` then takes and returns
+    complex arrays.
 
     Parameters
     ----------
@@ -167,6 +170,8 @@ class Factorization:
         The backend's name and what it does.
     kind : str
         The library that factorized: ``"cholmod"`` or ``"superlu"``.
+    embedded : bool
+        Whether a complex ``C`` went through its real embedding.
     solves : int
     seconds, factor_seconds : float
         Time in solves, and in the factorization (with the embedding).
@@ -180,7 +185,8 @@ class Factorization:
         self.backend = backend.NAME
         self.description = backend.DESCRIPTION
         self.kind = backend.LIBRARY
-        self.embedded = np.iscomplexobj(C)
+        native = getattr(backend, "COMPLEX_NATIVE", False)
+        self.embedded = np.iscomplexobj(C) and not native
         if self.embedded:
             C = real_embedding(C)
         self._factor = backend.factor(C, analyses)

@@ -1,10 +1,11 @@
-"""Complex Hermitian problems (flat U(1) bundles) in real arithmetic.
+"""Complex Hermitian problems (U(1) bundles, connections) in real arithmetic where it pays.
 
-A complex Hermitian ``C`` is factorized through its real symmetric embedding
-``[[Re C, −Im C], [Im C, Re C]]`` (2n real unknowns, positive definite when C is): one complex
-solve is one real solve of the embedding, and it is faster than CHOLMOD's own complex factor
-(docs/benchmarks.md). The Krylov method itself works on the n complex unknowns; a matrix that
-is real but for a few entries multiplies through its real part (:class:`MostlyReal`).
+CHOLMOD factorizes a complex Hermitian ``C`` itself (:mod:`descriptors.linalg.cholmod`); a
+backend that cannot goes through the real symmetric embedding
+``[[Re C, −Im C], [Im C, Re C]]`` (2n real unknowns, positive definite when C is), where one
+complex solve is one real solve of the embedding. The Krylov method works on the n complex
+unknowns; a matrix that is real but for a few entries multiplies through its real part
+(:class:`MostlyReal`).
 """
 
 from __future__ import annotations
