@@ -17,7 +17,7 @@ from math import factorial
 
 import numpy as np
 
-from descriptors.mesh.solid_measure import cell_gram, volumes_from_lengths
+from descriptors.mesh.solid_measure import volumes_from_lengths
 from descriptors.topology.tetrahedra import LOCAL_EDGES
 
 ORDERS = (1, 2)
@@ -107,6 +107,38 @@ def reference_tensors(order: int) -> tuple[np.ndarray, np.ndarray]:
     return R, Mref
 
 
+def metric_entries(L: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct entries of :func:`barycentric_metric`: its diagonal and its six others.
+
+    The inverse of the Gram matrix of the edge vectors from corner 0
+    (:func:`~descriptors.mesh.solid_measure.cell_gram`) is its adjugate over its determinant,
+    written out for a symmetric 3 × 3 matrix: exactly symmetric, and without a batched LAPACK
+    call per cell.
+
+    Returns
+    -------
+    diagonal : (m, 4) float64 array
+        ``∇λ_a · ∇λ_a``.
+    off : (m, 6) float64 array
+        ``∇λ_a · ∇λ_b`` for the corners ``(a, b) = LOCAL_EDGES[k]`` of column ``k``.
+    """
+    l2 = np.asarray(L, dtype=np.float64) ** 2
+    g00, g11, g22 = l2[:, 0], l2[:, 1], l2[:, 2]  # |v1 − v0|², |v2 − v0|², |v3 − v0|²
+    g01 = 0.5 * (g00 + g11 - l2[:, 3])
+    g02 = 0.5 * (g00 + g22 - l2[:, 4])
+    g12 = 0.5 * (g11 + g22 - l2[:, 5])
+    a00, a11, a22 = g11 * g22 - g12 * g12, g00 * g22 - g02 * g02, g00 * g11 - g01 * g01
+    a01, a02, a12 = g02 * g12 - g01 * g22, g01 * g12 - g02 * g11, g01 * g02 - g00 * g12
+    inv_det = 1.0 / (g00 * a00 + g01 * a01 + g02 * a02)
+    i00, i11, i22 = a00 * inv_det, a11 * inv_det, a22 * inv_det
+    i01, i02, i12 = a01 * inv_det, a02 * inv_det, a12 * inv_det
+    # ∇λ_0 = −Σ_i ∇λ_i
+    r1, r2, r3 = i00 + i01 + i02, i01 + i11 + i12, i02 + i12 + i22
+    diagonal = np.column_stack([r1 + r2 + r3, i00, i11, i22])
+    off = np.column_stack([-r1, -r2, -r3, i01, i02, i12])
+    return diagonal, off
+
+
 def barycentric_metric(L: np.ndarray) -> np.ndarray:
     """``W[c, a, b] = ∇λ_a · ∇λ_b`` in every cell, from its edge lengths.
 
@@ -118,11 +150,12 @@ def barycentric_metric(L: np.ndarray) -> np.ndarray:
     -------
     (m, 4, 4) float64 array
     """
-    inv = np.linalg.inv(cell_gram(L))
-    W = np.empty((len(inv), 4, 4))
-    W[:, 1:, 1:] = inv
-    W[:, 0, 1:] = W[:, 1:, 0] = -inv.sum(axis=1)
-    W[:, 0, 0] = inv.sum(axis=(1, 2))
+    diagonal, off = metric_entries(L)
+    W = np.empty((len(diagonal), 4, 4))
+    idx = np.arange(4)
+    W[:, idx, idx] = diagonal
+    W[:, LOCAL_EDGES[:, 0], LOCAL_EDGES[:, 1]] = off
+    W[:, LOCAL_EDGES[:, 1], LOCAL_EDGES[:, 0]] = off
     return W
 
 

@@ -15,10 +15,22 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from descriptors.discretization.lagrange_tetrahedron import check_order, local_matrices
+from descriptors.discretization.lagrange_tetrahedron import (
+    check_order,
+    local_matrices,
+    metric_entries,
+    reference_tensors,
+)
 from descriptors.discretization.solid_signs import solid_transition_gauge
 from descriptors.discretization.transport import gauge_factors
-from descriptors.topology.tetrahedra import TetTopology, boundary_components, tet_topology
+from descriptors.mesh.solid_measure import volumes_from_lengths
+from descriptors.topology.edges import stable_order
+from descriptors.topology.tetrahedra import (
+    LOCAL_EDGES,
+    TetTopology,
+    boundary_components,
+    tet_topology,
+)
 
 
 def solid_dof_map(T: np.ndarray, topo: TetTopology, order: int) -> tuple[np.ndarray, int]:
@@ -168,8 +180,15 @@ def discretize_solid(
     T = np.asarray(T, dtype=np.int64)
     if topo is None:
         topo = tet_topology(T)
-    K, M = local_matrices(L, order, volume)
+    if volume is None:
+        volume = volumes_from_lengths(L)
     dofs, n_dofs = solid_dof_map(T, topo, order)
+    if order == 1:
+        return SolidDiscretization(
+            T=T, L=np.asarray(L), order=1, topo=topo, dofs=dofs, n_dofs=n_dofs,
+            **_p1_assembly(T, L, volume, topo, n_dofs),
+        )  # fmt: skip
+    K, M = local_matrices(L, order, volume)
     m, nl = dofs.shape
     rows = np.broadcast_to(dofs[:, :, None], (m, nl, nl)).ravel()
     cols = np.broadcast_to(dofs[:, None, :], (m, nl, nl)).ravel()
@@ -201,3 +220,76 @@ def discretize_solid(
         rep_p=(rep // nl) % nl,
         rep_q=rep % nl,
     )
+
+
+def _p1_assembly(
+    T: np.ndarray, L: np.ndarray, volume: np.ndarray, topo: TetTopology, n: int
+) -> dict[str, np.ndarray]:
+    """The P1 CSC pattern, trivial values and representatives, read off the edges.
+
+    The nonzeros of a P1 matrix are the diagonal and both directions of every edge, so the
+    pattern needs no sort of the ``16 m`` local entries: column ``j`` holds the rows of its
+    lower neighbours, ``j``, then its higher neighbours, ascending, and the position of every
+    entry follows from the edges' order. The values are the local matrices' ten distinct
+    entries (:func:`~descriptors.discretization.lagrange_tetrahedron.metric_entries`) summed
+    over the cells of each vertex and edge, and the representative of a nonzero is its entry
+    in the lowest cell holding both nodes, as in the general assembly.
+    """
+    ne = len(topo.edges)
+    lo, hi = topo.edges[:, 0], topo.edges[:, 1]
+    n_low = np.bincount(hi, minlength=n)
+    n_up = np.bincount(lo, minlength=n)
+    itype = np.int32 if 2 * ne + n < np.iinfo(np.int32).max else np.int64
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(n_low + 1 + n_up, out=indptr[1:])
+    dpos = indptr[:-1] + n_low
+    # entry (hi, lo) in column lo: edges are sorted by (lo, hi), so its rank there is e minus
+    # the first edge of lo
+    pos_hl = np.arange(1, ne + 1) + (dpos - (np.cumsum(n_up) - n_up))[lo]
+    # entry (lo, hi) in column hi, ranked by lo among the edges ending at hi
+    by_hi = stable_order(hi)
+    pos_lh = np.empty(ne, dtype=np.int64)
+    pos_lh[by_hi] = np.arange(ne) + (indptr[:-1] - (np.cumsum(n_low) - n_low))[hi[by_hi]]
+    nnz = int(indptr[-1])
+    indices = np.empty(nnz, dtype=itype)
+    indices[dpos] = np.arange(n)
+    indices[pos_lh] = lo
+    indices[pos_hl] = hi
+
+    diagonal, off = metric_entries(L)
+    _, Mref = reference_tensors(1)
+    corners, cell_edges = T.ravel(), topo.cell_edges.ravel()
+    stiffness, mass = np.empty(nnz), np.empty(nnz)
+    stiffness[dpos] = np.bincount(corners, (volume[:, None] * diagonal).ravel(), n)
+    mass[dpos] = np.bincount(corners, np.repeat(volume * Mref[0, 0], 4), n)
+    stiffness[pos_lh] = stiffness[pos_hl] = np.bincount(
+        cell_edges, (volume[:, None] * off).ravel(), ne
+    )
+    mass[pos_lh] = mass[pos_hl] = np.bincount(cell_edges, np.repeat(volume * Mref[0, 1], 6), ne)
+
+    # the first corner of every vertex and the first slot (6 c + k) of every edge
+    first_corner = np.full(n, len(corners), dtype=np.int64)
+    np.minimum.at(first_corner, corners, np.arange(len(corners)))
+    first_slot = np.full(ne, len(cell_edges), dtype=np.int64)
+    np.minimum.at(first_slot, cell_edges, np.arange(len(cell_edges)))
+    cell, k = np.divmod(first_slot, 6)
+    a, b = LOCAL_EDGES[k, 0], LOCAL_EDGES[k, 1]
+    lo_at_a = T[cell, a] == lo
+    p_lo, p_hi = np.where(lo_at_a, a, b), np.where(lo_at_a, b, a)
+    rep_cell = np.empty(nnz, dtype=np.int64)
+    rep_p = np.empty(nnz, dtype=np.int64)
+    rep_q = np.empty(nnz, dtype=np.int64)
+    rep_cell[dpos] = first_corner // 4
+    rep_p[dpos] = rep_q[dpos] = first_corner % 4
+    rep_cell[pos_lh] = rep_cell[pos_hl] = cell
+    rep_p[pos_lh] = rep_q[pos_hl] = p_lo
+    rep_q[pos_lh] = rep_p[pos_hl] = p_hi
+    return {
+        "indptr": indptr.astype(itype),
+        "indices": indices,
+        "stiffness": stiffness,
+        "mass": mass,
+        "rep_cell": rep_cell,
+        "rep_p": rep_p,
+        "rep_q": rep_q,
+    }

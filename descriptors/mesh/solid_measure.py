@@ -13,6 +13,15 @@ import numpy as np
 from descriptors.topology.tetrahedra import LOCAL_EDGES
 
 
+def _corner_coordinates(V: np.ndarray, T: np.ndarray) -> list[np.ndarray]:
+    """The x, y and z coordinates of every cell's corners, three (m, 4) arrays.
+
+    Gathered one coordinate at a time: the arithmetic on them then runs on contiguous columns
+    instead of the strided (m, 4, 3) array of corner points.
+    """
+    return [np.ascontiguousarray(V[:, i])[T] for i in range(3)]
+
+
 def cell_edge_lengths(V: np.ndarray, T: np.ndarray) -> np.ndarray:
     """Edge lengths per cell, ``L[c, k]`` of the edge joining corners ``LOCAL_EDGES[k]``.
 
@@ -20,15 +29,22 @@ def cell_edge_lengths(V: np.ndarray, T: np.ndarray) -> np.ndarray:
     -------
     (m, 6) float64 array
     """
-    P = V[T]
-    return np.linalg.norm(P[:, LOCAL_EDGES[:, 1]] - P[:, LOCAL_EDGES[:, 0]], axis=2)
+    a, b = LOCAL_EDGES[:, 0], LOCAL_EDGES[:, 1]
+    squared = 0.0
+    for x in _corner_coordinates(V, T):
+        d = x[:, b] - x[:, a]
+        squared = squared + d * d
+    return np.sqrt(squared)
 
 
 def signed_volumes(V: np.ndarray, T: np.ndarray) -> np.ndarray:
     """Signed volumes ``det(v1 − v0, v2 − v0, v3 − v0) / 6``: positive for a right-handed cell."""
-    P = V[T]
-    a, b, c = P[:, 1] - P[:, 0], P[:, 2] - P[:, 0], P[:, 3] - P[:, 0]
-    return np.einsum("ij,ij->i", a, np.cross(b, c)) / 6.0
+    x, y, z = _corner_coordinates(V, T)
+    a = [w[:, 1] - w[:, 0] for w in (x, y, z)]
+    b = [w[:, 2] - w[:, 0] for w in (x, y, z)]
+    c = [w[:, 3] - w[:, 0] for w in (x, y, z)]
+    cross = (b[1] * c[2] - b[2] * c[1], b[2] * c[0] - b[0] * c[2], b[0] * c[1] - b[1] * c[0])
+    return (a[0] * cross[0] + a[1] * cross[1] + a[2] * cross[2]) / 6.0
 
 
 def cell_gram(L: np.ndarray) -> np.ndarray:

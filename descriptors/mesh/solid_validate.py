@@ -31,7 +31,9 @@ from descriptors.topology.tetrahedra import (
     TetTopology,
     boundary_components,
     cell_components,
-    face_orientation,
+    cell_parity,
+    corner_ranks,
+    orientation_signs,
     tet_topology,
 )
 
@@ -113,12 +115,27 @@ def _check_arrays(V: np.ndarray, T: np.ndarray, intrinsic: bool) -> tuple[np.nda
     rep = np.flatnonzero((srt[:, 1:] == srt[:, :-1]).any(axis=1))
     if rep.size:
         raise MeshError(f"tetrahedron {int(rep[0])} repeats a vertex {T[rep[0]].tolist()}")
-    order = np.lexsort(srt.T[::-1])
-    same = np.flatnonzero((srt[order[1:]] == srt[order[:-1]]).all(axis=1))
-    if same.size:
-        c = int(min(order[same[0]], order[same[0] + 1]))
-        raise MeshError(f"tetrahedron {c} {T[c].tolist()} appears more than once")
+    if _may_repeat(srt, len(V)):
+        order = np.lexsort(srt.T[::-1])
+        same = np.flatnonzero((srt[order[1:]] == srt[order[:-1]]).all(axis=1))
+        if same.size:
+            c = int(min(order[same[0]], order[same[0] + 1]))
+            raise MeshError(f"tetrahedron {c} {T[c].tolist()} appears more than once")
     return V, T
+
+
+def _may_repeat(rows: np.ndarray, n: int) -> bool:
+    """Whether two rows of vertex indices below ``n`` may be equal: equal rows have equal keys.
+
+    The key is the rows' digits in base ``n`` modulo 2**64, one-to-one for n < 2**16 and a
+    hash beyond; a collision only means that the rows are compared in full.
+    """
+    key = np.zeros(len(rows), dtype=np.uint64)
+    base = np.uint64(n)
+    for j in range(rows.shape[1]):  # wraps around silently, as unsigned array arithmetic does
+        key = key * base + rows[:, j].astype(np.uint64)
+    key.sort()
+    return bool(np.any(key[1:] == key[:-1]))
 
 
 def _drop_unused(V: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -130,18 +147,24 @@ def _drop_unused(V: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return V[used], (np.cumsum(used) - 1)[T]
 
 
-def _orientation_flips(T: np.ndarray, topo: TetTopology) -> np.ndarray | None:
+def _orientation_flips(
+    T: np.ndarray, topo: TetTopology, parity: np.ndarray, ranks: np.ndarray
+) -> np.ndarray | None:
     """Cells to reverse for one orientation throughout, or None if the mesh is not orientable.
 
-    The orientation double cover of the cells, as :func:`descriptors.topology.edges.orientation`
-    builds it for faces.
+    ``parity`` and ``ranks`` are :func:`~descriptors.topology.tetrahedra.cell_parity` and
+    :func:`~descriptors.topology.tetrahedra.corner_ranks` of ``T``. When every interior
+    triangle is already consistent nothing is reversed; otherwise the orientation double cover
+    of the cells decides, as :func:`descriptors.topology.edges.orientation` builds it for faces.
     """
     m = len(T)
     inner = np.flatnonzero(topo.interior)
     c0, c1 = topo.triangle_cells[inner, 0], topo.triangle_cells[inner, 1]
-    s0 = face_orientation(T, c0, topo.triangle_corners[inner, 0])
-    s1 = face_orientation(T, c1, topo.triangle_corners[inner, 1])
+    s0 = orientation_signs(parity, ranks, c0, topo.triangle_corners[inner, 0])
+    s1 = orientation_signs(parity, ranks, c1, topo.triangle_corners[inner, 1])
     same = s0 == s1
+    if not same.any():
+        return np.zeros(m, dtype=bool)
     rows = np.concatenate([c0, c0 + m])
     cols = np.concatenate([np.where(same, c1 + m, c1), np.where(same, c1, c1 + m)])
     G = sp.coo_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(2 * m, 2 * m))
@@ -158,51 +181,31 @@ def _one_fan(groups: int, labels: np.ndarray, owner: np.ndarray, n: int) -> np.n
     return np.flatnonzero(np.bincount(group_owner, minlength=n) > 1)
 
 
-def _slot_groups(slots0, slots1, ids0, ids1, size: int) -> tuple[int, np.ndarray]:
-    """Groups of slots joined pairwise across interior triangles, matched by global id."""
-    o0, o1 = np.argsort(ids0, axis=1), np.argsort(ids1, axis=1)
-    a = np.take_along_axis(slots0, o0, axis=1).ravel()
-    b = np.take_along_axis(slots1, o1, axis=1).ravel()
-    G = sp.coo_matrix((np.ones(len(a), np.int8), (a, b)), shape=(size, size))
-    return connected_components(G, directed=False)
+def _vertex_fans(T: np.ndarray, topo: TetTopology, ranks: np.ndarray, n: int) -> np.ndarray:
+    """Vertices whose cells fall into more than one fan across the triangles holding them.
 
-
-def _check_manifold(T: np.ndarray, topo: TetTopology, n: int) -> None:
-    """Refuse non-manifold triangles, edges and vertices, naming the first one."""
-    over = np.flatnonzero(topo.triangle_cell_count > 2)
-    if over.size:
-        raise MeshError(
-            f"non-manifold triangle {topo.triangles[over[0]].tolist()} shared by "
-            f"{int(topo.triangle_cell_count[over[0]])} tetrahedra ({over.size} such triangles)"
-        )
+    The slots are the corners numbered by sorted position (``4 c + rank``), so that the
+    triangle opposite sorted position ``r`` has its vertices, in ascending order, at the
+    sorted positions ``LOCAL_TRIANGLES[r]`` of both its cells: no sort matches them.
+    """
     m = len(T)
     inner = np.flatnonzero(topo.interior)
     c0, c1 = topo.triangle_cells[inner, 0], topo.triangle_cells[inner, 1]
-    k0, k1 = topo.triangle_corners[inner, 0], topo.triangle_corners[inner, 1]
-    # the cells around an edge: slots (cell, local edge) joined across triangles holding it
-    le0, le1 = LOCAL_TRIANGLE_EDGES[k0], LOCAL_TRIANGLE_EDGES[k1]
-    e0 = topo.cell_edges[c0[:, None], le0]
-    e1 = topo.cell_edges[c1[:, None], le1]
-    groups, labels = _slot_groups(6 * c0[:, None] + le0, 6 * c1[:, None] + le1, e0, e1, 6 * m)
-    bad = _one_fan(groups, labels, topo.cell_edges.ravel(), len(topo.edges))
-    if bad.size:
-        a, b = topo.edges[bad[0]]
-        raise MeshError(
-            f"non-manifold edge ({int(a)}, {int(b)}): its tetrahedra form more than one fan "
-            f"({bad.size} such edges)"
-        )
-    # the cells around a vertex: slots (cell, corner) joined across triangles holding it
-    lc0, lc1 = LOCAL_TRIANGLES[k0], LOCAL_TRIANGLES[k1]
-    v0, v1 = T[c0[:, None], lc0], T[c1[:, None], lc1]
-    groups, labels = _slot_groups(4 * c0[:, None] + lc0, 4 * c1[:, None] + lc1, v0, v1, 4 * m)
-    bad = _one_fan(groups, labels, T.ravel(), n)
-    if bad.size:
-        raise MeshError(
-            f"non-manifold vertex {int(bad[0])}: its tetrahedra form more than one fan "
-            f"({bad.size} such vertices)"
-        )
-    # with one fan everywhere, the link of a vertex is a connected surface: a sphere inside
-    # and a disk on the boundary are the ones of Euler characteristic 2 and 1
+    r0 = ranks[c0, topo.triangle_corners[inner, 0]]
+    r1 = ranks[c1, topo.triangle_corners[inner, 1]]
+    a = (4 * c0[:, None] + LOCAL_TRIANGLES[r0]).ravel()
+    b = (4 * c1[:, None] + LOCAL_TRIANGLES[r1]).ravel()
+    G = sp.coo_matrix((np.ones(len(a), np.int8), (a, b)), shape=(4 * m, 4 * m))
+    groups, labels = connected_components(G, directed=False)
+    return _one_fan(groups, labels, np.sort(T, axis=1).ravel(), n)
+
+
+def _bad_links(T: np.ndarray, topo: TetTopology, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices whose link has the wrong Euler characteristic, and the link's of all of them.
+
+    With one fan everywhere, the link of a vertex is a connected surface: a sphere inside and a
+    disk on the boundary are the ones of Euler characteristic 2 and 1.
+    """
     link = (
         np.bincount(topo.edges.ravel(), minlength=n)
         - np.bincount(topo.triangles.ravel(), minlength=n)
@@ -210,13 +213,62 @@ def _check_manifold(T: np.ndarray, topo: TetTopology, n: int) -> None:
     )
     on_boundary = np.zeros(n, dtype=bool)
     on_boundary[topo.triangles[topo.boundary].ravel()] = True
-    bad = np.flatnonzero(link != np.where(on_boundary, 1, 2))
-    if bad.size:
-        v = int(bad[0])
+    return np.flatnonzero(link != np.where(on_boundary, 1, 2)), link, on_boundary
+
+
+def _check_manifold(T: np.ndarray, topo: TetTopology, ranks: np.ndarray, n: int) -> None:
+    """Refuse non-manifold triangles, edges and vertices, naming the first one.
+
+    One fan of cells around every vertex and links of the right Euler characteristic make
+    every link a sphere or a disk, and then the cells around every edge one fan too (a second
+    fan around an edge would pinch the link of its ends); the edges' fans are looked at only
+    to name the culprit of a mesh that fails.
+    """
+    over = np.flatnonzero(topo.triangle_cell_count > 2)
+    if over.size:
         raise MeshError(
-            f"non-manifold vertex {v}: its link is not a "
-            f"{'disk' if on_boundary[v] else 'sphere'} (Euler characteristic {int(link[v])}; "
-            f"{bad.size} such vertices)"
+            f"non-manifold triangle {topo.triangles[over[0]].tolist()} shared by "
+            f"{int(topo.triangle_cell_count[over[0]])} tetrahedra ({over.size} such triangles)"
+        )
+    fans = _vertex_fans(T, topo, ranks, n)
+    bad_link, link, on_boundary = _bad_links(T, topo, n)
+    if not (fans.size or bad_link.size):
+        return
+    _check_edge_fans(T, topo)
+    if fans.size:
+        raise MeshError(
+            f"non-manifold vertex {int(fans[0])}: its tetrahedra form more than one fan "
+            f"({fans.size} such vertices)"
+        )
+    v = int(bad_link[0])
+    raise MeshError(
+        f"non-manifold vertex {v}: its link is not a "
+        f"{'disk' if on_boundary[v] else 'sphere'} (Euler characteristic {int(link[v])}; "
+        f"{bad_link.size} such vertices)"
+    )
+
+
+def _check_edge_fans(T: np.ndarray, topo: TetTopology) -> None:
+    """Refuse an edge whose cells form more than one fan across the triangles holding it."""
+    m = len(T)
+    inner = np.flatnonzero(topo.interior)
+    c0, c1 = topo.triangle_cells[inner, 0], topo.triangle_cells[inner, 1]
+    k0, k1 = topo.triangle_corners[inner, 0], topo.triangle_corners[inner, 1]
+    # slots (cell, local edge) joined across triangles holding the edge, matched by edge index
+    le0, le1 = LOCAL_TRIANGLE_EDGES[k0], LOCAL_TRIANGLE_EDGES[k1]
+    e0 = topo.cell_edges[c0[:, None], le0]
+    e1 = topo.cell_edges[c1[:, None], le1]
+    o0, o1 = np.argsort(e0, axis=1), np.argsort(e1, axis=1)
+    a = (6 * c0[:, None] + np.take_along_axis(le0, o0, axis=1)).ravel()
+    b = (6 * c1[:, None] + np.take_along_axis(le1, o1, axis=1)).ravel()
+    G = sp.coo_matrix((np.ones(len(a), np.int8), (a, b)), shape=(6 * m, 6 * m))
+    groups, labels = connected_components(G, directed=False)
+    bad = _one_fan(groups, labels, topo.cell_edges.ravel(), len(topo.edges))
+    if bad.size:
+        a, b = topo.edges[bad[0]]
+        raise MeshError(
+            f"non-manifold edge ({int(a)}, {int(b)}): its tetrahedra form more than one fan "
+            f"({bad.size} such edges)"
         )
 
 
@@ -292,6 +344,8 @@ def validate_solid(
             T = T.copy()
             T[left] = T[left][:, [0, 1, 3, 2]]
         L = cell_edge_lengths(V, T)
+        # the reversed cells' volumes are the same numbers negated, bit for bit
+        volume = np.abs(signed)
     topo = tet_topology(T)
     ncomp, labels = cell_components(topo, len(T))
     if ncomp > 1:
@@ -304,6 +358,8 @@ def validate_solid(
         log.info("keeping the largest of %d components (%d of %d tetrahedra)", ncomp,
                  int(keep.sum()), len(T))  # fmt: skip
         T, L = T[keep], L[keep]
+        if not intrinsic:
+            volume = volume[keep]
         V, T = _drop_unused(V, T)
         topo = tet_topology(T)
     if intrinsic:
@@ -311,7 +367,6 @@ def validate_solid(
         volume = volumes_from_lengths(L)
         scale = float(L.max()) ** 3
     else:
-        volume = np.abs(signed_volumes(V, T))
         scale = float(np.sum(np.ptp(V, axis=0) ** 2)) ** 1.5
     n = len(V)
     degenerate = np.flatnonzero(~(volume > DEGENERATE_VOLUME * scale))
@@ -321,8 +376,9 @@ def validate_solid(
             f"tetrahedron {c} {T[c].tolist()} has zero volume ({degenerate.size} degenerate "
             "tetrahedra)"
         )
-    _check_manifold(T, topo, n)
-    flips = _orientation_flips(T, topo)
+    ranks = corner_ranks(T)
+    _check_manifold(T, topo, ranks, n)
+    flips = _orientation_flips(T, topo, cell_parity(T), ranks)
     if flips is None:
         raise MeshError("mesh is not orientable")
     if flips.any():

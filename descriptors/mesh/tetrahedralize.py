@@ -8,6 +8,7 @@ of the surface. The package is optional: ``pip install wildmeshing``.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import os
 import sys
 import tempfile
@@ -32,14 +33,14 @@ _SECONDS = 3600
 def _fill(wildmeshing, V, F, edge, quality, iterations, threads, folder):
     """fTetWild's tetrahedra of a surface, run in ``folder``."""
     os.chdir(folder)
-    tz = wildmeshing.Tetrahedralizer(
-        stop_quality=quality,
-        max_its=iterations,
-        max_threads=threads,
-        epsilon=EPSILON,
-        edge_length_r=edge,
-    )
     with _stdout_to_stderr():
+        tz = wildmeshing.Tetrahedralizer(
+            stop_quality=quality,
+            max_its=iterations,
+            max_threads=threads,
+            epsilon=EPSILON,
+            edge_length_r=edge,
+        )
         tz.set_log_level(6)
         tz.set_mesh(np.ascontiguousarray(V, np.float64), np.ascontiguousarray(F, np.int32))
         tz.tetrahedralize()
@@ -57,6 +58,8 @@ def _stdout_to_stderr():
         yield
     finally:
         sys.stdout.flush()
+        # what the C and C++ libraries still buffer would be written after the restore
+        ctypes.CDLL(None).fflush(None)
         os.dup2(saved, 1)
         os.close(saved)
 

@@ -31,7 +31,7 @@ from scipy.sparse.csgraph import breadth_first_order, dijkstra
 from descriptors.topology.classes import parse_chi
 from descriptors.topology.edges import csr_from_sorted
 from descriptors.topology.generators import GENERATOR_METHODS, Generator
-from descriptors.topology.tetrahedra import TetTopology, tet_topology
+from descriptors.topology.tetrahedra import TetTopology, corner_ranks, tet_topology
 from descriptors.topology.z2_quotient import quotient_basis, unpack_bits
 
 
@@ -127,10 +127,10 @@ def _path_xor(pred: np.ndarray, step: np.ndarray) -> np.ndarray:
     acc = step.copy()
     while True:
         nxt = ptr[ptr]
-        moved = ptr != nxt
-        if not moved.any():
+        if np.array_equal(nxt, ptr):
             break
-        acc[moved] ^= acc[ptr[moved]]
+        # a node that points at a root already adds the root's word, zero: no mask needed
+        acc ^= acc[ptr]
         ptr = nxt
     return acc
 
@@ -222,27 +222,33 @@ def solid_tree_cotree(
     edge_bits[loose] = classes
 
     # 3. the cocycles as a gauge per corner, made constant across a spanning tree of the cells
-    corner = np.zeros((m, 4, classes.shape[1]), dtype=np.uint64)
+    words = classes.shape[1]
+    corner = np.zeros((m, 4, words), dtype=np.uint64)
     corner[:, 1:] = edge_bits[topo.cell_edges[:, :3]]
     inner = np.flatnonzero(topo.interior)
     c0, c1 = topo.triangle_cells[inner, 0], topo.triangle_cells[inner, 1]
-    first_vertex = topo.triangles[inner, 0]
-    k0 = np.argmax(T[c0] == first_vertex[:, None], axis=1)
-    k1 = np.argmax(T[c1] == first_vertex[:, None], axis=1)
-    jump = corner[c1, k1] ^ corner[c0, k0]
+    # the corner of a triangle's lowest vertex in each of its cells: sorted position 0, or 1
+    # in the cell whose lowest vertex is the opposite corner
+    ranks = corner_ranks(T).ravel()
+    by_rank = np.argsort(T, axis=1, kind="stable").ravel()
+    s0 = 4 * c0 + by_rank[4 * c0 + (ranks[4 * c0 + topo.triangle_corners[inner, 0]] == 0)]
+    s1 = 4 * c1 + by_rank[4 * c1 + (ranks[4 * c1 + topo.triangle_corners[inner, 1]] == 0)]
+    slots = corner.reshape(4 * m, words)
+    jump = slots[s1] ^ slots[s0]
     D = sp.coo_matrix((inner + 1, (c0, c1)), shape=(m, m)).tocsr()
-    root_cell = int(np.argmax((T == root_v).any(axis=1)))
+    root_cell = int(np.flatnonzero(T.ravel() == root_v)[0]) // 4
     _, cpred = breadth_first_order(D, root_cell, directed=False, return_predecessors=True)
     cpred = cpred.astype(np.int64)
     cpred[cpred < 0] = -1
     kids = np.flatnonzero(cpred >= 0)
-    # the triangle between a cell and its parent, looked up among the interior ones by cells
-    tkey = c0 * m + c1
-    by_key = np.argsort(tkey)
-    pk = np.minimum(kids, cpred[kids]) * m + np.maximum(kids, cpred[kids])
-    parent_tri = by_key[np.searchsorted(tkey[by_key], pk)]
-    step = np.zeros((m, classes.shape[1]), dtype=np.uint64)
-    step[kids] = jump[parent_tri]
+    # the triangle between a cell and its parent: the one of the cell's four whose other
+    # cell is the parent
+    tri = topo.cell_triangles[kids]
+    across = topo.triangle_cells[:, 0][tri] + topo.triangle_cells[:, 1][tri] - kids[:, None]
+    parent_tri = tri[np.arange(len(kids)), np.argmax(across == cpred[kids, None], axis=1)]
+    interior_index = np.cumsum(topo.interior) - 1
+    step = np.zeros((m, words), dtype=np.uint64)
+    step[kids] = jump[interior_index[parent_tri]]
     flip = _path_xor(cpred, step)
     corner ^= flip[:, None, :]
     jump ^= flip[c0] ^ flip[c1]

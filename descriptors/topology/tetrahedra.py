@@ -20,6 +20,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
+from descriptors.topology.edges import stable_order
+
 LOCAL_EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]])
 LOCAL_TRIANGLES = np.array([[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]])
 LOCAL_TRIANGLE_EDGES = np.array([[3, 4, 5], [1, 2, 5], [0, 2, 4], [0, 1, 3]])
@@ -73,31 +75,71 @@ class TetTopology:
         return self.triangle_cell_count == 1
 
 
-def _unique_rows(rows: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Distinct rows of ascending vertex tuples, in increasing order, and the inverse map."""
-    _, first, inverse = np.unique(_row_key(rows, n), return_index=True, return_inverse=True)
-    return rows[first], inverse.reshape(-1)
+# The same numbering on the corners of a cell sorted by vertex index: edge (i, j) of sorted
+# positions i < j is sorted edge _SORTED_EDGE[i, j]; the triangle opposite sorted position r
+# has the sorted positions LOCAL_TRIANGLES[r], its lowest two joined by sorted edge
+# _TRIANGLE_HEAD[r].
+_SORTED_EDGE = np.full((4, 4), -1, dtype=np.int64)
+_SORTED_EDGE[LOCAL_EDGES[:, 0], LOCAL_EDGES[:, 1]] = np.arange(6)
+_SORTED_EDGE[LOCAL_EDGES[:, 1], LOCAL_EDGES[:, 0]] = np.arange(6)
+_TRIANGLE_HEAD = _SORTED_EDGE[LOCAL_TRIANGLES[:, 0], LOCAL_TRIANGLES[:, 1]]
 
 
-def _row_key(rows: np.ndarray, n: int) -> np.ndarray:
-    """One integer per row of vertex indices below ``n``, equal for equal rows, ordered as the
-    rows are lexicographically.
+def corner_ranks(T: np.ndarray) -> np.ndarray:
+    """Rank of every corner's vertex among the four of its cell (0 for the lowest).
 
-    Directly ``Σ_j rows[:, j] n^(w−1−j)`` when that fits in int64; else the leading columns
-    are numbered first and the number combined with the last column.
+    Returns
+    -------
+    (m, 4) int64 array, a permutation of 0..3 in every row (the vertices are distinct)
     """
-    width = rows.shape[1]
-    if float(n) ** width < 2.0**62:
-        key = rows[:, 0].astype(np.int64)
-        for j in range(1, width):
-            key = key * n + rows[:, j]
-        return key
-    _, head = np.unique(_row_key(rows[:, :-1], n), return_inverse=True)
-    return head.reshape(-1).astype(np.int64) * n + rows[:, -1]
+    T = np.asarray(T)
+    rank = np.zeros(T.shape, dtype=np.int64)
+    for i, j in LOCAL_EDGES:
+        below = T[:, i] > T[:, j]
+        rank[:, i] += below
+        rank[:, j] += ~below
+    return rank
+
+
+def cell_parity(T: np.ndarray) -> np.ndarray:
+    """Parity (0 or 1) of the permutation sorting every cell's vertices: its inversions mod 2."""
+    T = np.asarray(T)
+    inversions = np.zeros(len(T), dtype=np.int64)
+    for i, j in LOCAL_EDGES:
+        inversions += T[:, i] > T[:, j]
+    return inversions & 1
+
+
+def orientation_signs(
+    parity: np.ndarray, ranks: np.ndarray, cells: np.ndarray, corners: np.ndarray
+) -> np.ndarray:
+    """:func:`face_orientation` from :func:`cell_parity` and :func:`corner_ranks` of all cells.
+
+    Sorting the cell with its corner ``k`` first moved to sorted position ``r`` costs
+    ``k + r`` transpositions (mod 2) more than sorting the other three, so the sign
+    ``(−1)^k × parity(triangle)`` is ``(−1)^(parity(cell) + r)``.
+    """
+    return np.where((parity[cells] + ranks[cells, corners]) & 1, -1, 1)
+
+
+def _distinct(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Distinct keys (ascending), the index of each key among them, and the stable order."""
+    order = stable_order(keys)
+    skeys = keys[order]
+    new = np.empty(len(skeys), dtype=bool)
+    new[:1] = True
+    np.not_equal(skeys[1:], skeys[:-1], out=new[1:])
+    inverse = np.empty(len(keys), dtype=np.int64)
+    inverse[order] = np.cumsum(new) - 1
+    return skeys[new], inverse, order
 
 
 def tet_topology(T: np.ndarray) -> TetTopology:
     """Edges and triangles of the cells ``T`` with their incidences (vectorized).
+
+    Everything is numbered on the corners sorted by vertex index first, where an edge or a
+    triangle lists its vertices in ascending order without a sort of its own, and mapped back
+    to the cells' own corners at the end.
 
     Parameters
     ----------
@@ -111,33 +153,47 @@ def tet_topology(T: np.ndarray) -> TetTopology:
     T = np.asarray(T, dtype=np.int64)
     m = len(T)
     n = int(T.max()) + 1
-    pairs = np.sort(T[:, LOCAL_EDGES].reshape(-1, 2), axis=1)
-    edges, cell_edges = _unique_rows(pairs, n)
-    cell_edges = cell_edges.reshape(m, 6)
-    triples = np.sort(T[:, LOCAL_TRIANGLES].reshape(-1, 3), axis=1)
-    triangles, inverse = _unique_rows(triples, n)
-    nt = len(triangles)
-    cell_triangles = inverse.reshape(m, 4)
-    # the slots (4 c + k) of each triangle in increasing order: the first is its lowest cell
-    order = np.argsort(inverse, kind="stable")
+    rank = corner_ranks(T)
+    perm = np.argsort(T, axis=1, kind="stable")  # perm[c, r]: the corner of sorted position r
+    S = np.take_along_axis(T, perm, axis=1)
+    # edges: keys lo n + hi, distinct in increasing order
+    ekey = S[:, LOCAL_EDGES[:, 0]] * n + S[:, LOCAL_EDGES[:, 1]]
+    ukey, sorted_edges, _ = _distinct(ekey.ravel())
+    edges = np.column_stack([ukey // n, ukey % n])
+    sorted_edges = sorted_edges.reshape(m, 6)
+    # triangles: keys (edge of the lowest two) n + highest, ordered as the vertex triples
+    tkey = sorted_edges[:, _TRIANGLE_HEAD] * n + S[:, LOCAL_TRIANGLES[:, 2]]
+    ukey, inverse, order = _distinct(tkey.ravel())
+    nt = len(ukey)
+    head = ukey // n
+    triangles = np.column_stack([edges[head], ukey % n])
+    # the slots (4 c + r) of each triangle in increasing order: the first is its lowest cell
     count = np.bincount(inverse, minlength=nt)
     start = np.zeros(nt, dtype=np.int64)
     np.cumsum(count[:-1], out=start[1:])
     first = order[start]
     second = np.where(count >= 2, order[np.minimum(start + 1, len(order) - 1)], -1)
-    c0, k0 = np.divmod(first, 4)
-    c1, k1 = np.divmod(second, 4)
-    c1[second < 0] = k1[second < 0] = -1
-    tri_edges = np.sort(cell_edges[c0[:, None], LOCAL_TRIANGLE_EDGES[k0]], axis=1)
+    c0, r0 = np.divmod(first, 4)
+    c1, r1 = np.divmod(second, 4)
+    k0 = perm[c0, r0]
+    k1 = np.where(second >= 0, perm[c1, r1], -1)
+    c1[second < 0] = -1
+    # the edges of a triangle (a, b, c) in increasing order: (a, b), (a, c), (b, c)
+    lo_hi = sorted_edges[c0, _SORTED_EDGE[LOCAL_TRIANGLES[r0, 0], LOCAL_TRIANGLES[r0, 2]]]
+    mid_hi = sorted_edges[c0, _SORTED_EDGE[LOCAL_TRIANGLES[r0, 1], LOCAL_TRIANGLES[r0, 2]]]
+    # back to the cells' corners: corner k has sorted position rank[c, k]
+    cell_edges = np.take_along_axis(
+        sorted_edges, _SORTED_EDGE[rank[:, LOCAL_EDGES[:, 0]], rank[:, LOCAL_EDGES[:, 1]]], axis=1
+    )
     return TetTopology(
         edges=edges,
         cell_edges=cell_edges,
         triangles=triangles,
-        cell_triangles=cell_triangles,
+        cell_triangles=np.take_along_axis(inverse.reshape(m, 4), rank, axis=1),
         triangle_cells=np.column_stack([c0, c1]),
         triangle_corners=np.column_stack([k0, k1]),
         triangle_cell_count=count.astype(np.int64),
-        triangle_edges=tri_edges,
+        triangle_edges=np.column_stack([head, lo_hi, mid_hi]),
     )
 
 
@@ -148,10 +204,9 @@ def face_orientation(T: np.ndarray, cells: np.ndarray, corners: np.ndarray) -> n
     coefficient times the parity of the permutation sorting the triangle's vertices. Two cells
     sharing a triangle are consistently oriented iff their signs on it differ.
     """
-    tri = T[cells[:, None], LOCAL_TRIANGLES[corners]]
-    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
-    inversions = (a > b).astype(np.int64) + (a > c) + (b > c)
-    return np.where((inversions + corners) % 2 == 0, 1, -1)
+    P = np.asarray(T)[cells]
+    local = np.arange(len(P))
+    return orientation_signs(cell_parity(P), corner_ranks(P), local, np.asarray(corners))
 
 
 def boundary_components(topo: TetTopology, n_vertices: int) -> np.ndarray:
@@ -185,10 +240,14 @@ def cell_components(topo: TetTopology, m: int) -> tuple[int, np.ndarray]:
     labels : (m,) int array
         Numbered in the order of each component's first cell.
     """
-    # every cell joined to the first cell of each of its triangles (also of those in more
-    # than two cells)
-    rows = np.repeat(np.arange(m), 4)
-    cols = topo.triangle_cells[topo.cell_triangles.ravel(), 0]
+    if topo.triangle_cell_count.max() <= 2:
+        inner = topo.interior
+        rows, cols = topo.triangle_cells[inner, 0], topo.triangle_cells[inner, 1]
+    else:
+        # every cell joined to the first cell of each of its triangles (also of those in
+        # more than two cells)
+        rows = np.repeat(np.arange(m), 4)
+        cols = topo.triangle_cells[topo.cell_triangles.ravel(), 0]
     G = sp.coo_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(m, m))
     n, labels = connected_components(G, directed=False)
     return int(n), labels.astype(np.int64)

@@ -24,19 +24,24 @@ def markdown(doc: dict) -> str:
         f"Whole-process wall time and peak RSS, fresh subprocess per run, "
         f"OPENBLAS_NUM_THREADS=1, median of {doc['reps']} alternating repetitions "
         f"(all bundles: {doc.get('reps_all', 1)}; largest size: "
-        f"{doc.get('reps_largest', 1)}; real meshes: {doc['reps_real']}, trivial only). "
+        f"{doc.get('reps_largest', 1)}; real meshes: {doc.get('reps_real', 1)}, trivial only). "
         f"Machine: {os.cpu_count()} cores. "
         f"Run took {doc['duration_s'] / 60:.1f} min. Command: `{doc['command']}`.",
         "",
     ]
     if doc.get("targets"):
-        L += [targets_markdown(doc["targets"]), "## Sizes and real meshes", ""]
-    L += [
-        "| mesh | V | β | LaPy s | ours trivial s | ratio | LaPy MiB | ours MiB | "
-        "max rel Δλ | all bundles s (n) | all / LaPy | all MiB / LaPy |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
-    ]
-    for e in doc["compare"]:
+        L += [targets_markdown(doc["targets"])]
+    if doc.get("solid"):
+        L += [solid_markdown(doc["solid"])]
+    if doc.get("compare"):
+        L += [
+            "## Sizes and real meshes",
+            "",
+            "| mesh | V | β | LaPy s | ours trivial s | ratio | LaPy MiB | ours MiB | "
+            "max rel Δλ | all bundles s (n) | all / LaPy | all MiB / LaPy |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        ]
+    for e in doc.get("compare", []):
         L.append(
             f"| {e['mesh']} | {e['vertices']} | {e.get('beta', '—')} | {_f(e.get('lapy_wall'))} "
             f"| {_f(e.get('trivial_wall'))} | {_f(e.get('ratio_trivial'))} "
@@ -160,6 +165,42 @@ def targets_markdown(doc: dict) -> str:
                 for k, v in extras.items()
             )
             lines.append(f"- {cname}: {txt}")
+    return "\n".join(lines) + "\n"
+
+
+def solid_markdown(doc: dict) -> str:
+    """The solid row (:mod:`experiments.bench.solid`): both tools' phases and the ratio."""
+    ours, lapy = doc["bundledna"], doc["lapy"]
+    lines = [
+        f"## Solids: trivial P1, k = {doc['k']}, {doc['mesh']} "
+        f"({ours.get('vertices')} vertices, {ours.get('tetrahedra')} tetrahedra)",
+        "",
+        f"Fresh process per run, one BLAS thread, LaPy {doc['lapy_version']} and bundledna "
+        f"alternating, minimum of {doc['reps']} runs (each phase its own minimum); seconds. "
+        "LaPy's eigensolve includes its factorization.",
+        "",
+        "| run | whole process | in process | start-up | "
+        + " | ".join(doc["phases"])
+        + " | solves | peak MiB |",
+        "|---|" + "---:|" * (len(doc["phases"]) + 5),
+    ]
+    for name, ph in ((f"LaPy {doc['lapy_version']} TetMesh", lapy), ("bundledna", ours)):
+        if ph.get("error"):
+            lines.append(f"| {name} | error: {ph['error']} |" + " |" * (len(doc["phases"]) + 3))
+            continue
+        cells = [ph.get(f"t_{p}") for p in doc["phases"]]
+        lines.append(
+            f"| {name} | {_f(ph['wall'])} | {_f(ph['t_in_process'])} | {_f(ph['start-up'])} | "
+            + " | ".join(_f(c) for c in cells)
+            + f" | {_f(ph.get('solves'), '{}')} | {_f(ph.get('rss_mib'), '{:.0f}')} |"
+        )
+    lines.append("")
+    if doc.get("ratio") is not None:
+        lines.append(
+            f"bundledna / LaPy: {doc['ratio']:.3f} whole process, "
+            f"{doc['ratio_in_process']:.3f} in process; max relative eigenvalue difference "
+            f"{doc['eig_rel_diff']:.1e}; largest residual {_f(ours.get('max_residual'), '{:.1e}')}."
+        )
     return "\n".join(lines) + "\n"
 
 

@@ -1,6 +1,8 @@
 """Benchmark driver: bundledna vs LaPy, solver variants, accuracy per second, growth with size.
 
-Run ``python -m experiments.bench [--quick] [--reps N] [--out DIR]``. Every timed run is a
+Run ``python -m experiments.bench [--quick] [--reps N] [--out DIR] [--only PART]``; with
+``--only targets`` or ``--only solid`` that part alone runs and replaces its section of an
+existing results file. Every timed run is a
 fresh ``python -m experiments.bench.worker`` subprocess with ``OPENBLAS_NUM_THREADS=1``
 (also OMP/MKL); wall time is measured around the whole process and peak memory is that
 process's own high-water mark (VmHWM, read by the worker), identically for both tools. LaPy
@@ -21,6 +23,7 @@ from pathlib import Path
 from experiments.bench.figures import markdown, plots
 from experiments.bench.meshes import SYNTHETIC
 from experiments.bench.runner import REPO, K, compile_sources, median, run_task
+from experiments.bench.solid import run_solid
 from experiments.bench.studies import (
     compare,
     fit_exponent,
@@ -56,6 +59,12 @@ def main(argv=None) -> int:
         default=1,
         help="repetitions of the all-bundles runs (default 1: they are long)",
     )
+    ap.add_argument(
+        "--only",
+        choices=("targets", "solid"),
+        default=None,
+        help="run this part alone (the eigensolver targets, or the solid row)",
+    )
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", stream=sys.stderr)
     t_start = time.perf_counter()
@@ -76,9 +85,13 @@ def main(argv=None) -> int:
         "reps_all": args.reps_all,
         "reps_largest": args.reps_largest,
     }
+    if args.only:
+        return _only(args.only, out, reps, doc, t_start)
     if not args.quick:
         # the eigensolver targets first, so that a partial run already has them
         doc["targets"] = run_targets(out, reps)
+        (out / "results.json").write_text(json.dumps(doc, indent=1, default=float))
+        doc["solid"] = run_solid(out, reps)
         (out / "results.json").write_text(json.dumps(doc, indent=1, default=float))
     meshes = make_meshes(out, sizes)
 
@@ -176,5 +189,18 @@ def main(argv=None) -> int:
     (out / "results.json").write_text(json.dumps(doc, indent=1))
     (out / "results.md").write_text(markdown(doc))
     plots(out, doc)
+    sys.stderr.write(markdown(doc))
+    return 0
+
+
+def _only(part: str, out: Path, reps: int, doc: dict, t_start: float) -> int:
+    """Run one part and put it into the results file, keeping what an earlier run wrote."""
+    path = out / "results.json"
+    if path.exists():
+        doc = json.loads(path.read_text())
+    doc[part] = run_targets(out, reps) if part == "targets" else run_solid(out, reps)
+    doc.setdefault("duration_s", time.perf_counter() - t_start)
+    path.write_text(json.dumps(doc, indent=1, default=float))
+    (out / "results.md").write_text(markdown(doc))
     sys.stderr.write(markdown(doc))
     return 0

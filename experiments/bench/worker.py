@@ -183,6 +183,85 @@ def run_assembly(task) -> dict:
     }
 
 
+def run_lapy_solid(task) -> dict:
+    """LaPy's ``TetMesh`` on a tetrahedral mesh file, read with meshio (LaPy reads no .vtu)."""
+    import meshio
+    import numpy as np
+    from lapy import Solver, TetMesh
+
+    t0 = time.perf_counter()
+    mesh = meshio.read(task["mesh"])
+    V, T = mesh.points, mesh.cells_dict["tetra"]
+    t1 = time.perf_counter()
+    solver = Solver(TetMesh(V, T), lump=False, use_cholmod=True)
+    t2 = time.perf_counter()
+    evals, _ = solver.eigs(k=task["k"])
+    t3 = time.perf_counter()
+    return {
+        "eigenvalues": [np.sort(evals).tolist()],
+        "vertices": len(V),
+        "tetrahedra": len(T),
+        "t_read": t1 - t0,
+        "t_assembly": t2 - t1,
+        "t_eigensolve": t3 - t2,
+    }
+
+
+def run_bundledna_solid(task) -> dict:
+    """bundledna on a tetrahedral mesh file: the steps of ``prepare_solid``, each timed, then
+    the bundles (trivial by default) serially."""
+    import numpy as np
+
+    from descriptors.bundles.problem import parse_boundary_condition
+    from descriptors.bundles.solid_problem import SolidProblem
+    from descriptors.bundles.solid_solve import solve_solid_bundles
+    from descriptors.discretization.solid_assembly import discretize_solid
+    from descriptors.linalg.runtime import configure_process
+    from descriptors.mesh.solid_readers import read_solid
+    from descriptors.mesh.solid_validate import solid_info, validate_solid
+    from descriptors.topology.solid_generators import solid_tree_cotree
+
+    configure_process()  # as the command line does
+    t0 = time.perf_counter()
+    V, T = read_solid(task["mesh"])
+    t1 = time.perf_counter()
+    V, T, L, topo, volume = validate_solid(V, T)
+    t2 = time.perf_counter()
+    gens = solid_tree_cotree(T, L, topo)
+    info = solid_info(T, L, topo, volume, gens.beta)
+    t3 = time.perf_counter()
+    disc = discretize_solid(T, L, task.get("order", 1), topo, volume=volume)
+    t4 = time.perf_counter()
+    bcs = parse_boundary_condition("neumann", info.boundary_components)
+    problem = SolidProblem(V, T, L, info, gens, disc, bcs, np.zeros(0, np.int64))
+    s = solve_solid_bundles(problem, task["k"], task.get("bundles", "trivial"), workers=1)
+    t5 = time.perf_counter()
+    results = list(s.bundles)
+
+    def summed(key: str) -> float:
+        return sum(b.solver.seconds.get(key, 0.0) for b in results)
+
+    return {
+        "eigenvalues": [b.eigenvalues.tolist() for b in results],
+        "chis": [b.chi for b in results],
+        "vertices": info.vertices,
+        "tetrahedra": info.tetrahedra,
+        "beta": problem.beta,
+        "n_dofs": disc.n_dofs,
+        "max_residual": max(float(b.residuals.max()) for b in results),
+        "solves": sum(b.solver.solves for b in results),
+        "t_read": t1 - t0,
+        "t_validation": t2 - t1,
+        "t_generators": t3 - t2,
+        "t_assembly": t4 - t3,
+        "t_solve": t5 - t4,
+        "t_order": summed("setup"),
+        "t_factorization": summed("factorization"),
+        # the Krylov iteration: solves with the factor, products with A and B, dense work
+        "t_eigensolve": summed("solves") + summed("products") + summed("dense"),
+    }
+
+
 def _vm_hwm_mib(pid: int | str = "self") -> float | None:
     """Peak RSS (VmHWM) of a process (default this one) in MiB; None when it cannot be read.
 
@@ -263,7 +342,13 @@ class _ChildPeaks:
 
 def main() -> int:
     task = json.loads(sys.argv[1])
-    fn = {"lapy": run_lapy, "bundledna": run_bundledna, "assembly": run_assembly}[task["tool"]]
+    fn = {
+        "lapy": run_lapy,
+        "bundledna": run_bundledna,
+        "assembly": run_assembly,
+        "lapy_solid": run_lapy_solid,
+        "bundledna_solid": run_bundledna_solid,
+    }[task["tool"]]
     out = fn(task)
     out["t_in_process"] = time.perf_counter() - T_START
     out["cpu_s"] = time.process_time()  # this process only, not its workers
