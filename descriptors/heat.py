@@ -16,6 +16,7 @@ from descriptors.signatures.heat import (  # noqa: F401
     heat_trace,
     hks_values,
     nonzero_eigenvalues,
+    problem_measure,
     scale_invariant_hks,
     spectra_hks,
     weyl_tail,
@@ -33,6 +34,7 @@ __all__ = [
     "weyl_tail",
     "hks_values",
     "heat_kernel_signature",
+    "problem_measure",
     "spectra_hks",
     "scale_invariant_hks",
 ]

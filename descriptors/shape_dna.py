@@ -7,6 +7,7 @@ documents.
 
 from descriptors.signatures.shape_dna import (  # noqa: F401
     FORMS,
+    KINDS,
     METRICS,
     NORMALIZATIONS,
     DescriptorMismatch,
@@ -14,8 +15,10 @@ from descriptors.signatures.shape_dna import (  # noqa: F401
     ShapeDNA,
     check_compatible,
     distance,
+    normalize,
     required_k,
     shape_dna,
+    shape_kind,
     transform,
 )
 
@@ -23,11 +26,14 @@ __all__ = [
     "FORMS",
     "NORMALIZATIONS",
     "METRICS",
+    "KINDS",
     "DescriptorMismatch",
     "DescriptorParams",
     "ShapeDNA",
     "required_k",
     "shape_dna",
+    "shape_kind",
+    "normalize",
     "check_compatible",
     "transform",
     "distance",

@@ -5,6 +5,11 @@ A dataset resolves to a :class:`pandas.DataFrame` with one row per mesh file and
 ``path`` (absolute), ``label`` (str or None) and ``sha256`` (hex digest of the file's bytes, the
 cache key of an index).
 
+A mesh file is a surface (OBJ, OFF, PLY, STL) or a solid (a tetrahedral mesh: Gmsh ``.msh``,
+Medit ``.mesh``, VTK ``.vtk``/``.vtu``, TetGen); a dataset may mix them. A TetGen mesh is the
+pair ``NAME.node`` + ``NAME.ele``: a folder lists it once, by its ``.ele`` file, and its hash
+covers both files.
+
 CSV manifests have a header with at least ``path`` and optionally ``label`` and ``id`` (default
 id: the path as written). Relative paths are
 resolved against the folder that contains the manifest file (so a manifest can be moved together
@@ -21,10 +26,17 @@ from pathlib import Path
 
 import pandas as pd
 
+from descriptors.mesh.readers import SUPPORTED_FORMATS
+from descriptors.mesh.solid_readers import SOLID_FORMATS
+
 log = logging.getLogger(__name__)
 
-MESH_SUFFIXES = (".obj", ".off", ".ply", ".stl")
+# the suffixes a folder is scanned for; a TetGen pair is found by its .ele
+MESH_SUFFIXES = SUPPORTED_FORMATS + tuple(s for s in SOLID_FORMATS if s != ".node")
 COLUMNS = ("id", "path", "label", "sha256")
+
+# the two files of a TetGen mesh
+_TETGEN = (".node", ".ele")
 
 
 class DatasetError(ValueError):
@@ -32,11 +44,17 @@ class DatasetError(ValueError):
 
 
 def file_sha256(path: str | os.PathLike, chunk: int = 1 << 20) -> str:
-    """Hex SHA-256 of a file's bytes."""
+    """Hex SHA-256 of a mesh file's bytes (of both files, ``.node`` then ``.ele``, for a
+    TetGen mesh: either may be named)."""
+    path = Path(path)
+    parts = [path]
+    if path.suffix.lower() in _TETGEN:
+        parts = [path.with_suffix(s) for s in _TETGEN]
     h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        while block := fh.read(chunk):
-            h.update(block)
+    for part in parts:
+        with open(part, "rb") as fh:
+            while block := fh.read(chunk):
+                h.update(block)
     return h.hexdigest()
 
 

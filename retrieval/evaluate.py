@@ -23,6 +23,11 @@ Overall figures average over queries (each shape weighs the same, PSB's "micro-a
 ``per_class`` averages over the queries of one class. Shapes of single-member classes and
 unlabelled shapes are not queries (nothing is relevant to them) but stay in the database.
 
+An index that holds surfaces and solids ranks each query among the shapes of its own kind
+(:mod:`retrieval.search`), so a class is a label within a kind: its classes are named
+``LABEL (surface)`` and ``LABEL (solid)``, and the relevant shapes of a query are those of its
+class, never shapes of the other kind.
+
 The precision–recall curve is the mean over queries of the interpolated precision
 ``max_{r' >= r} P(r')`` at recall levels ``0, 0.05, …, 1``.
 """
@@ -111,11 +116,12 @@ class Evaluation:
     precision: np.ndarray = field(repr=False)
     per_query: pd.DataFrame = field(repr=False)
 
-    def as_dict(self, index: str, descriptor: dict) -> dict:
+    def as_dict(self, index: str, descriptor: dict, note: str | None = None) -> dict:
         """The JSON document of ``bundledna evaluate`` (stdout, or the file ``--json`` names)."""
         return {
             "index": index,
             "descriptor": descriptor,
+            "note": note,
             "shapes": self.shapes,
             "classes": self.classes,
             "metrics": self.metrics,
@@ -168,23 +174,38 @@ def evaluate_rankings(rankings: list[np.ndarray], labels: list, query_labels: li
     )
 
 
+def mixed_kinds_note(index) -> str | None:
+    """What :func:`evaluate_index` does with an index of surfaces and solids (None: one kind)."""
+    counts = index.kind_counts()
+    if len(counts) < 2:
+        return None
+    held = " and ".join(f"{c} {k}s" for k, c in sorted(counts.items()))
+    return f"the index holds {held}: each kind is ranked apart, classes are 'LABEL (kind)'"
+
+
 def evaluate_index(index) -> Evaluation:
     """Leave-one-out evaluation of a loaded :class:`~retrieval.search.ShapeIndex`.
 
     Each labelled shape of a class with at least two members is queried with its stored
-    descriptor against all other shapes, ranked by the β rule of the index.
+    descriptor against all other shapes of its kind, ranked by the β rule of the index; with
+    surfaces and solids, a class is a label within a kind (module docstring).
     """
     shapes = index.shapes_
     if shapes is None:
         raise ValueError("evaluate_index needs an index loaded from a folder")
-    labels = [None if pd.isna(x) else str(x) for x in shapes["label"]]
+    kinds = [str(k) for k in index.kind_]
+    mixed = len(set(kinds)) > 1
+    labels = [
+        None if pd.isna(x) else (f"{x} ({k})" if mixed else str(x))
+        for x, k in zip(shapes["label"], kinds, strict=True)
+    ]
     counts = pd.Series([x for x in labels if x is not None]).value_counts()
     rankings, qlabels = [], []
     for i, lab in enumerate(labels):
         if lab is None or counts[lab] < 2:
             continue
         x = index.descriptor_values_[i]
-        nb = index.rank(x, int(shapes["beta"].iloc[i]), exclude=i)
+        nb = index.rank(x, int(shapes["beta"].iloc[i]), exclude=i, kind=kinds[i])
         rankings.append([labels[j] for j in nb.indices])
         qlabels.append(lab)
     return evaluate_rankings(rankings, labels, qlabels)

@@ -1,8 +1,9 @@
 """Building an index: per-shape spectra and descriptors, cached, flushed in batches, parallel.
 
-:func:`compute_shape` does the work for one mesh file and never raises (a failure comes back as
-a record); :func:`build_index` runs it over a dataset serially, in local processes (joblib,
-``jobs > 1``) or on a Dask cluster (``scheduler``), and keeps the index folder consistent:
+:func:`~retrieval.shape_compute.compute_shape` does the work for one mesh file (a surface or a
+solid) and never raises (a failure comes back as a record); :func:`build_index` runs it over a
+dataset serially, in local processes (joblib, ``jobs > 1``) or on a Dask cluster
+(``scheduler``), and keeps the index folder consistent:
 
 - a shape whose file content (SHA-256) is already in the index, with the same
   :class:`~retrieval.store.IndexParams`, is not recomputed; renamed or moved files keep their
@@ -37,17 +38,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from descriptors.bundles.problem import prepare
-from descriptors.bundles.solve import solve_bundles
 from descriptors.common.extras import require
 from descriptors.linalg.runtime import configure_process
-from descriptors.mesh.readers import read_mesh
-from descriptors.mesh.weld import weld_vertices
-from descriptors.signatures.lowest_bundles import lowest_bundles, lowest_descriptor
-from descriptors.signatures.shape_dna import required_k, shape_dna
 
 from .dataset import load_dataset
 from .parallel import process_map
+from .shape_compute import compute_shape
 from .store import IndexParams, IndexStore, IndexStoreError, empty_table, remove_stale_temporaries
 
 log = logging.getLogger(__name__)
@@ -98,126 +94,6 @@ class IndexSummary:
             "seconds": self.seconds,
             "failures": [{"id": i, "error": e} for i, e in self.failures],
         }
-
-
-def _one_line(exc: BaseException) -> str:
-    text = " ".join((str(exc).strip() or type(exc).__name__).split())
-    return f"{type(exc).__name__}: {text}"
-
-
-def compute_shape(key: str, path: str, params: dict) -> dict:
-    """Spectra and descriptors of one mesh file; never raises.
-
-    Parameters
-    ----------
-    key : str
-        Returned unchanged (the caller's id of the task).
-    path : str
-        Mesh file.
-    params : dict
-        :meth:`IndexParams.as_dict` (a plain dict, so the task travels cheaply to workers),
-        and optionally ``"bundle_workers"``: processes solving the shape's bundles (the
-        ``workers`` of :func:`descriptors.bundles.solve.solve_bundles`; default 1, serial).
-
-    Returns
-    -------
-    dict
-        ``{"key", "ok": True, "row": {...shape columns...}, "spectra": {chi: (k+1,) array}}`` or
-        ``{"key", "ok": False, "error": "Type: message"}``.
-    """
-    from threadpoolctl import threadpool_limits
-
-    p = IndexParams.from_dict(params)
-    t0 = time.perf_counter()
-    try:
-        # one BLAS thread per worker: with several processes on few cores, more threads only
-        # oversubscribe them (ARPACK ran 3-10x slower with 2 OpenBLAS threads on 2 busy cores)
-        with threadpool_limits(1):
-            V, F = read_mesh(path)
-            welded = None
-            if p.weld is not None:
-                welded = weld_vertices(V, F, p.weld, name=path)
-                V, F = welded.V, welded.F
-            problem = prepare(
-                V,
-                F,
-                order=p.order,
-                generators=p.generators,
-                bc=p.bc,
-                largest_component=p.largest_component,
-            )
-            beta = problem.beta
-            capped = p.descriptor == "multi" and beta > p.max_beta
-            multi = p.descriptor == "multi" and not capped
-            # past the cap: the bundles of lowest λ₀ are a basis-independent choice that
-            # costs O(lowest · β) small solves instead of 2^β full ones
-            search = lowest_bundles(problem, p.lowest) if capped and p.lowest > 0 else None
-            if multi:
-                bundles = "all"
-            elif search is not None:
-                bundles = ["0" * beta, *search.chis]
-            else:
-                bundles = "trivial"
-            spectra = solve_bundles(
-                problem,
-                required_k(p.k),
-                bundles,
-                max_beta=max(p.max_beta, beta if multi else 0),
-                keep_eigenvectors=False,  # descriptors need the eigenvalues only
-                workers=params.get("bundle_workers", 1),
-            )
-            opts = dict(k=p.k, normalization=p.normalization, reweight=p.reweight)
-            trivial = shape_dna(spectra, form="trivial", **opts).values
-            ranked = shape_dna(spectra, form="ranked", **opts).values if multi else None
-            if multi:
-                main, form = shape_dna(spectra, form="pooled", **opts).values, "pooled"
-            elif search is not None:
-                low = lowest_descriptor(spectra, search.chis, **opts)
-                main, form = low.values, low.params.form
-            else:
-                main, form = trivial, "trivial"
-        info = problem.info
-        notes = []
-        if welded is not None and (welded.merged or welded.collapsed):
-            notes.append(
-                f"welded: {welded.merged} vertices merged, {welded.collapsed} faces dropped"
-            )
-        if capped and search is not None:
-            notes.append(
-                f"beta {beta} > max_beta {p.max_beta}: 2^{beta} bundles not computed, "
-                f"{form} descriptor from the {len(search.chis)} nontrivial bundles of lowest "
-                f"lambda_0 ({search.evaluations} lambda_0 solves"
-                f"{'' if search.converged else ', search stopped at max_expansions'})"
-            )
-        elif capped:
-            notes.append(
-                f"beta {beta} > max_beta {p.max_beta}: 2^{beta} bundles not computed, "
-                "trivial descriptor only"
-            )
-        note = "; ".join(notes) or None
-        row = {
-            "beta": int(beta),
-            "genus": info.genus,
-            "boundary_loops": int(info.boundary_loops),
-            "area": float(info.area),
-            "vertices": int(info.vertices),
-            "faces": int(info.faces),
-            "bundles": len(spectra.bundles),
-            "form": form,
-            "note": note,
-            "descriptor": main,
-            "descriptor_trivial": trivial,
-            "descriptor_ranked": ranked,
-            "seconds": time.perf_counter() - t0,
-        }
-        return {
-            "key": key,
-            "ok": True,
-            "row": row,
-            "spectra": {b.chi: np.asarray(b.eigenvalues) for b in spectra.bundles},
-        }
-    except Exception as exc:  # one bad mesh must not stop the run: it becomes a failure record
-        return {"key": key, "ok": False, "error": _one_line(exc)}
 
 
 Compute = Callable[[str, str, dict], dict]

@@ -3,7 +3,11 @@
 An index folder holds
 
 ``shapes.parquet``
-    One row per indexed shape (see :data:`SHAPES_SCHEMA`); descriptors are list columns.
+    One row per indexed shape (see :data:`SHAPES_SCHEMA`); descriptors are list columns. A
+    shape is a surface or a solid (``kind``); a solid's row has its ``volume``, ``tetrahedra``
+    and ``boundary_components``, ``area`` its boundary's area, and null ``genus``,
+    ``boundary_loops`` and ``faces``. A table written before solids could be indexed has none
+    of these three columns nor ``kind``: it is read as surfaces (:data:`ADDED_COLUMNS`).
 ``spectra.parquet``
     The raw eigenvalues in long form: ``shape`` (id), ``chi``, ``i`` (0-based), ``eigenvalue``.
 ``failures.parquet``
@@ -71,9 +75,18 @@ SHAPES_SCHEMA = pa.schema(
         ("descriptor", pa.list_(pa.float64())),
         ("descriptor_trivial", pa.list_(pa.float64())),
         ("descriptor_ranked", pa.list_(pa.float64())),  # null unless all bundles were computed
+        ("kind", pa.string()),  # "surface" (triangles) or "solid" (tetrahedra)
+        ("volume", pa.float64()),  # solids only, as the three below
+        ("tetrahedra", pa.int64()),
+        ("boundary_components", pa.int32()),
         ("seconds", pa.float64()),
     ]
 )
+# Columns added to a table after its first version, with the value they have in rows written
+# before: an older index reads as it was made (surfaces only)
+ADDED_COLUMNS = {
+    "shapes": {"kind": "surface", "volume": None, "tetrahedra": None, "boundary_components": None}
+}
 SPECTRA_SCHEMA = pa.schema(
     [("shape", pa.string()), ("chi", pa.string()), ("i", pa.int32()), ("eigenvalue", pa.float64())]
 )
@@ -126,7 +139,14 @@ class IndexParams:
         Keep the largest component of multi-component meshes instead of failing.
     weld : float or None
         Merge vertices closer than this fraction of the bounding-box diagonal before anything
-        else (:func:`descriptors.mesh.weld.weld_vertices`); ``None``: no welding.
+        else (:func:`descriptors.mesh.weld.weld_vertices`); ``None``: no welding. Surfaces
+        only: a tetrahedral mesh file is read as it is.
+    tetrahedralize : float or None
+        Fill every closed surface of the dataset with tetrahedra of this edge length (a
+        fraction of the bounding-box diagonal, :func:`descriptors.mesh.tetrahedralize.
+        tetrahedralize`) and index the solid; surfaces with a boundary stay surfaces (with a
+        note). ``None``: surfaces are indexed as surfaces. Tetrahedral mesh files are solids
+        either way.
     """
 
     descriptor: str = "trivial"
@@ -140,11 +160,16 @@ class IndexParams:
     lowest: int = 8
     largest_component: bool = False
     weld: float | None = None
+    tetrahedralize: float | None = None
 
     def __post_init__(self):
         self._check_types()
         if self.weld is not None:
             weld_tolerance(self.weld)  # a negative or non-finite value is a ValueError
+        if self.tetrahedralize is not None and not 0 < self.tetrahedralize < float("inf"):
+            raise ValueError(
+                f"tetrahedralize edge length must be positive, got {self.tetrahedralize}"
+            )
         if self.descriptor not in DESCRIPTORS:
             raise ValueError(
                 f"unknown descriptor {self.descriptor!r}; choose from {', '.join(DESCRIPTORS)}"
@@ -367,14 +392,22 @@ class IndexStore:
             raise IndexStoreError(
                 f"{path}: damaged table, not a readable Parquet file ({_short(exc)}); {hint}"
             ) from None
+        added = ADDED_COLUMNS.get(name, {})
+        # all added columns absent: a table of an older index, read with their old values
+        old = bool(added) and not any(n in found.names for n in added)
         try:
-            return self._read_checked(path, pf, found, schema, hint)
+            table = self._read_checked(path, pf, found, schema, hint, added if old else {})
         finally:
             pf.close()
+        for col, value in added.items() if old else ():
+            if value is not None:
+                table[col] = value
+        return table
 
     @staticmethod
-    def _read_checked(path, pf, found, schema, hint) -> pd.DataFrame:
-        missing = [n for n in schema.names if n not in found.names]
+    def _read_checked(path, pf, found, schema, hint, absent) -> pd.DataFrame:
+        """The table, its columns and types checked; ``absent`` columns come back empty."""
+        missing = [n for n in schema.names if n not in found.names and n not in absent]
         extra = [n for n in found.names if n not in schema.names]
         if missing or extra:
             what = (
@@ -384,6 +417,8 @@ class IndexStore:
             )
             raise IndexStoreError(f"{path}: damaged table, {what}; {hint}")
         for want in schema:
+            if want.name in absent:
+                continue
             got = found.field(want.name)
             ext = (got.metadata or {}).get(b"ARROW:extension:name")
             if got.type != want.type or ext is not None:
@@ -392,14 +427,19 @@ class IndexStore:
                     f"{path}: damaged table, column {want.name} has type {kind}, expected "
                     f"{want.type}; {hint}"
                 )
+        present = [n for n in schema.names if n not in absent]
         try:
-            table = pf.read(columns=list(schema.names))
+            table = pf.read(columns=present)
         except (pa.ArrowException, OSError, ValueError) as exc:
             raise IndexStoreError(
                 f"{path}: damaged table, cannot read its data ({_short(exc)}); {hint}"
             ) from None
+        columns = [
+            pa.nulls(table.num_rows, f.type) if f.name in absent else table.column(f.name)
+            for f in schema
+        ]
         # drop the stored pandas metadata: conversion follows the schema only
-        table = pa.Table.from_arrays(table.columns, schema=schema)
+        table = pa.Table.from_arrays(columns, schema=schema)
         return table.to_pandas()
 
     def write_table(self, name: str, df: pd.DataFrame) -> None:

@@ -27,17 +27,25 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from retrieval.evaluate import METRIC_NAMES, evaluate_index, plot_precision_recall
+    from retrieval.evaluate import (
+        METRIC_NAMES,
+        evaluate_index,
+        mixed_kinds_note,
+        plot_precision_recall,
+    )
     from retrieval.search import DEFAULT_METRIC, ShapeIndex
 
     metric = args.metric or DEFAULT_METRIC
     index = ShapeIndex.load(args.index, descriptor=args.descriptor, metric=metric)
     ev = evaluate_index(index)
-    doc = ev.as_dict(str(args.index), index.describe())
+    note = mixed_kinds_note(index)
+    doc = ev.as_dict(str(args.index), index.describe(), note)
     write_json(doc, args.json)
     if args.plot:
         plot_precision_recall(ev, args.plot, title=f"{args.index} [{index.descriptor_}]")
     m = ev.metrics
+    if note:
+        print(f"note: {note}", file=sys.stderr)
     print(
         f"{ev.shapes} shapes, {ev.classes} classes, {ev.queries} queries: "
         + "  ".join(f"{k} {m[k]:.3f}" for k in METRIC_NAMES),

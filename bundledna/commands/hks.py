@@ -1,4 +1,10 @@
-"""``bundledna hks MESH``: heat kernel signatures of line bundles, as CSV or NPZ."""
+"""``bundledna hks MESH``: heat kernel signatures of line bundles, as CSV or NPZ.
+
+MESH may be a solid (a tetrahedral mesh file, or a closed surface with ``--tetrahedralize``):
+its bundles are those of :mod:`descriptors.bundles.solid_solve`, the values are taken at every
+vertex of the solid (interior ones too), the JSON's ``mesh`` object describes the tetrahedra
+and ``--ply`` writes the boundary surface coloured by its vertices' values.
+"""
 
 from __future__ import annotations
 
@@ -14,6 +20,12 @@ from descriptors.common.files import write_npz_atomic, write_text_atomic
 from ..output import write_json
 from .common import add_jobs_option, add_mesh_options, read_problem_from_args
 from .connection import add_connection_options, connection_hks_spectra, wants_connection
+from .solid import (
+    add_tetrahedralize_option,
+    read_solid_problem_from_args,
+    solid_boundary_faces,
+    wants_solid,
+)
 
 FORMATS = (".csv", ".npz")
 
@@ -27,9 +39,10 @@ def register(sub) -> None:
         "time) or NPZ (arrays hks (bundles, vertices, times), times, chis), chosen by the --out "
         "extension. Times are common to all bundles; --auto N spans the union of the bundles' "
         "Sun-Ovsjanikov-Guibas ranges [4 ln10/lambda_max, 4 ln10/lambda_min] (lambda_min the "
-        "first nonzero eigenvalue).",
+        "first nonzero eigenvalue). A tetrahedral mesh (Gmsh, Medit, VTK, TetGen) gives the "
+        "HKS at every vertex of the solid.",
     )
-    p.add_argument("mesh", metavar="MESH", help="mesh file")
+    p.add_argument("mesh", metavar="MESH", help="mesh file (triangles or tetrahedra)")
     p.add_argument(
         "--bundle", default="all", help="'all' (default), 'trivial', or comma-separated CHI strings"
     )
@@ -58,8 +71,10 @@ def register(sub) -> None:
         type=int,
         choices=(1, 2, 3),
         default=1,
-        help="Lagrange element order (default 1); values are taken at the vertices",
+        help="Lagrange element order (default 1; 1 or 2 on a solid); values are taken at the "
+        "vertices",
     )
+    add_tetrahedralize_option(p)
     p.add_argument("--scaled", action="store_true", help="divide by the heat trace Z(t)")
     add_mesh_options(p)
     add_jobs_option(p)
@@ -186,41 +201,80 @@ def write_ply(
     write_text_atomic(path, buf.getvalue())
 
 
-def run(args) -> int:
+def _surface_spectra(args, progress):
+    """The prepared surface, its selected bundles and a function solving them."""
     from descriptors.bundles.selection import MAX_ALL_BETA, select_bundles
     from descriptors.bundles.solve import solve_bundles
-    from descriptors.signatures.heat import heat_kernel_signature
+
+    problem = read_problem_from_args(args, bc=False)
+    info = problem.info
+    line = f"{info.vertices} vertices, {info.faces} faces, beta {info.beta}"
+    if wants_connection(args):
+        spectra, chis = connection_hks_spectra(args, problem)
+        return problem, chis, line, lambda: spectra
+    if args.holonomy is not None:
+        spectra, chis = _holonomy_spectra(args, problem)
+        return problem, chis, line, lambda: spectra
+    chis = select_bundles(args.bundle, info.beta, MAX_ALL_BETA)
+    return (
+        problem,
+        chis,
+        line,
+        lambda: solve_bundles(problem, args.k, chis, progress=progress, workers=args.jobs),
+    )
+
+
+def _solid_spectra(args, progress):
+    """The prepared solid, its selected bundles and a function solving them."""
+    from descriptors.bundles.selection import MAX_ALL_BETA, select_bundles
+    from descriptors.bundles.solid_solve import solve_solid_bundles
+
+    if wants_connection(args):
+        raise ValueError(
+            "--tangent and --degree are for triangle meshes (surfaces); a solid has the real "
+            "bundles of --bundle"
+        )
+    problem = read_solid_problem_from_args(args, bc=False)
+    info = problem.info
+    line = f"{info.vertices} vertices, {info.tetrahedra} tetrahedra, beta {info.beta}"
+    chis = select_bundles(args.bundle, info.beta, MAX_ALL_BETA)
+    return (
+        problem,
+        chis,
+        line,
+        lambda: solve_solid_bundles(problem, args.k, chis, progress=progress, workers=args.jobs),
+    )
+
+
+def run(args) -> int:
+    from descriptors.signatures.heat import heat_kernel_signature, problem_measure
 
     ext = _check_args(args)
     times = _parse_times(args.times) if args.times is not None else None
     t0 = time.perf_counter()
-    problem = read_problem_from_args(args, bc=False)
-    info = problem.info
-    if wants_connection(args):
-        spectra, chis = connection_hks_spectra(args, problem)
-    elif args.holonomy is not None:
-        spectra, chis = _holonomy_spectra(args, problem)
-    else:
-        chis = select_bundles(args.bundle, info.beta, MAX_ALL_BETA)
-    if args.ply_bundle is not None and args.ply_bundle not in chis:
-        raise ValueError(f"--ply-bundle {args.ply_bundle!r} is not among the selected bundles")
-    print(
-        f"{args.mesh}: {info.vertices} vertices, {info.faces} faces, beta {info.beta}; "
-        f"{len(chis)} bundle(s), P{args.order}, k={args.k}",
-        file=sys.stderr,
-    )
 
     def progress(i, n, chi):
         print(f"  bundle {i + 1}/{n} chi={chi or '(none)'}", file=sys.stderr)
 
-    if args.holonomy is None and not wants_connection(args):
-        spectra = solve_bundles(problem, args.k, chis, progress=progress, workers=args.jobs)
+    solid = wants_solid(args)
+    problem, chis, line, solve = (_solid_spectra if solid else _surface_spectra)(args, progress)
+    info = problem.info
+    if args.ply_bundle is not None and args.ply_bundle not in chis:
+        raise ValueError(f"--ply-bundle {args.ply_bundle!r} is not among the selected bundles")
+    print(
+        f"{args.mesh}: {line}; {len(chis)} bundle(s), P{args.order}, k={args.k}",
+        file=sys.stderr,
+    )
+    spectra = solve()
     if times is None:
         times = common_auto_times(spectra, 10 if args.auto is None else args.auto)
     if args.time_index is not None and not -len(times) <= args.time_index < len(times):
         raise ValueError(f"--time-index {args.time_index} out of range for {len(times)} times")
+    # a solid's eigenvectors are orthonormal in L² over its volume: the same sums, with the
+    # three-dimensional truncation estimates
+    measure = problem_measure(problem)
     sigs = [
-        heat_kernel_signature(b, times, info.vertices, args.scaled, area=info.area)
+        heat_kernel_signature(b, times, info.vertices, args.scaled, **measure)
         for b in spectra.bundles
     ]
     H = np.stack([s.values for s in sigs])  # (bundles, vertices, times)
@@ -243,7 +297,8 @@ def run(args) -> int:
         ti = len(times) // 2 if args.time_index is None else args.time_index
         bi = chis.index(args.ply_bundle) if args.ply_bundle is not None else 0
         vals = H[bi, :, ti]
-        write_ply(Path(args.ply), problem.V, problem.F, vertex_colors(vals))
+        faces = solid_boundary_faces(problem) if solid else problem.F
+        write_ply(Path(args.ply), problem.V, faces, vertex_colors(vals))
         print(
             f"  PLY: bundle {chis[bi] or '-'} at t={times[ti]:.6g} -> {args.ply}", file=sys.stderr
         )

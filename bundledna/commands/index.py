@@ -12,6 +12,7 @@ import sys
 
 from ..output import write_json
 from .common import add_order_option, add_weld_option
+from .solid import add_tetrahedralize_option
 
 
 def register(sub) -> None:
@@ -21,9 +22,13 @@ def register(sub) -> None:
         description="Compute spectra and Shape-DNA descriptors of every mesh of a dataset (a "
         "folder whose first-level subfolders are class labels, or a CSV manifest path,label) "
         "and store them as Parquet tables in an index folder. Shapes already in the index "
-        "(same file content and parameters) are not recomputed; an interrupted run resumes.",
+        "(same file content and parameters) are not recomputed; an interrupted run resumes. "
+        "Tetrahedral meshes (Gmsh, Medit, VTK, TetGen) are indexed as solids, which are "
+        "compared with solids only.",
     )
-    p.add_argument("dataset", metavar="DATASET", help="folder of meshes or CSV manifest")
+    p.add_argument(
+        "dataset", metavar="DATASET", help="folder of meshes (surfaces, solids) or CSV manifest"
+    )
     p.add_argument("--out", required=True, metavar="INDEX", help="index folder")
     p.add_argument("--k", type=int, default=50, help="descriptor values per bundle (default 50)")
     add_order_option(p)
@@ -37,7 +42,8 @@ def register(sub) -> None:
         "--normalization",
         choices=("area", "weyl", "none"),
         default="area",
-        help="eigenvalue scaling (default area: lambda*A)",
+        help="eigenvalue scaling (default area: lambda*A on a surface, lambda*V^(2/3) on a "
+        "solid; weyl: the Weyl-law count, lambda*A/(4 pi), V lambda^(3/2)/(6 pi^2))",
     )
     p.add_argument(
         "--max-beta",
@@ -60,7 +66,12 @@ def register(sub) -> None:
         action="store_true",
         help="keep the largest component of multi-component meshes",
     )
-    add_weld_option(p, "every mesh")
+    add_weld_option(p, "every surface")
+    add_tetrahedralize_option(
+        p,
+        "every closed surface of the dataset",
+        "index the solid (surfaces with a boundary stay surfaces)",
+    )
     p.add_argument(
         "--jobs",
         type=int,
@@ -112,6 +123,7 @@ def run(args) -> int:
         lowest=args.lowest,
         largest_component=args.largest_component,
         weld=args.weld,
+        tetrahedralize=args.tetrahedralize,
     )
     bar = None
 

@@ -6,6 +6,7 @@ import sys
 
 from ..output import write_json
 from .common import add_descriptor_options, add_weld_option
+from .solid import add_tetrahedralize_option
 
 
 def register(sub) -> None:
@@ -14,13 +15,17 @@ def register(sub) -> None:
         help="rank the shapes of an index by similarity to a mesh",
         description="Compute the descriptor of MESH with the index's own parameters and print "
         "its nearest neighbours. Shapes with the query's beta rank first; shapes of another "
-        "beta follow, ranked by their trivial (classic Shape-DNA) block.",
+        "beta follow, ranked by their trivial (classic Shape-DNA) block. A solid (tetrahedral "
+        "mesh) is compared with the index's solids only, a surface with its surfaces.",
     )
     p.add_argument("index", metavar="INDEX", help="index folder (bundledna index --out)")
-    p.add_argument("mesh", metavar="MESH", help="query mesh file")
+    p.add_argument("mesh", metavar="MESH", help="query mesh file (triangles or tetrahedra)")
     p.add_argument("--top", type=int, default=10, help="number of results (default 10)")
     add_descriptor_options(p, "search")
-    add_weld_option(p, "the query mesh (default: as the index's shapes were)")
+    add_weld_option(p, "the query surface (default: as the index's shapes were)")
+    add_tetrahedralize_option(
+        p, "the closed surface MESH", "query the solid (default: as the index's shapes were)"
+    )
     p.add_argument(
         "--json",
         metavar="OUT",
@@ -37,10 +42,13 @@ def run(args) -> int:
         raise ValueError(f"--top must be positive, got {args.top}")
     metric = args.metric or DEFAULT_METRIC
     index = ShapeIndex.load(args.index, descriptor=args.descriptor, metric=metric)
-    doc = index.query_document(args.mesh, args.top, weld=args.weld)
-    beta = doc["descriptor"]["beta"]
+    doc = index.query_document(
+        args.mesh, args.top, weld=args.weld, tetrahedralize=args.tetrahedralize
+    )
+    beta, kind = doc["descriptor"]["beta"], doc["descriptor"]["kind"]
     lines = [
-        f"query {args.mesh} (beta {beta}) in {args.index} [{index.descriptor_}]",
+        f"query {args.mesh} ({kind}, beta {beta}) in {args.index} [{index.descriptor_}]",
+        *([f"note: {doc['note']}"] if doc["note"] else []),
         f"{'rank':>4}  {'distance':>12}  {'beta':>4}  {'label':<12}  id",
     ]
     for r in doc["results"]:

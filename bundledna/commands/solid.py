@@ -1,10 +1,10 @@
-"""``bundledna spectrum SOLID``: the spectrum command on a tetrahedral mesh.
+"""Commands on a tetrahedral mesh: reading a solid, and ``bundledna spectrum SOLID``.
 
 The file's extension (:data:`descriptors.mesh.solid_readers.SOLID_FORMATS`) decides: a Gmsh,
 Medit, VTK or TetGen file is read as a solid (as is a closed surface with ``--tetrahedralize``,
 filled with tetrahedra by :mod:`descriptors.mesh.tetrahedralize`), and its bundles are solved by
 :mod:`descriptors.bundles.solid_solve`, into the same JSON document as a surface's, whose
-``mesh`` object describes the tetrahedra.
+``mesh`` object describes the tetrahedra. ``hks`` reads its solid here too.
 """
 
 from __future__ import annotations
@@ -12,11 +12,15 @@ from __future__ import annotations
 import sys
 import time
 
+import numpy as np
+
 from ..output import write_json
 
 
-def add_tetrahedralize_option(p) -> None:
-    """``--tetrahedralize [EDGE]``: fill a closed surface with tetrahedra and solve the solid."""
+def add_tetrahedralize_option(
+    p, what: str = "the closed surface MESH", then: str = "compute the spectra of the solid"
+) -> None:
+    """``--tetrahedralize [EDGE]``: fill a closed surface with tetrahedra and use the solid."""
     from descriptors.mesh.tetrahedralize import DEFAULT_EDGE
 
     p.add_argument(
@@ -26,9 +30,9 @@ def add_tetrahedralize_option(p) -> None:
         default=None,
         type=float,
         metavar="EDGE",
-        help="fill the closed surface MESH with tetrahedra (fTetWild, from the optional "
-        "wildmeshing package) of edge length EDGE times the bounding-box diagonal (default "
-        f"{DEFAULT_EDGE:g}) and compute the spectra of the solid",
+        help=f"fill {what} with tetrahedra (fTetWild, from the optional wildmeshing package) of "
+        f"edge length EDGE times the bounding-box diagonal (default {DEFAULT_EDGE:g}) and "
+        f"{then}",
     )
 
 
@@ -53,7 +57,14 @@ def read_solid_problem_from_args(args, bc: bool = True):
     }
     if getattr(args, "tetrahedralize", None) is not None:
         from descriptors.bundles.problem import load_mesh
+        from descriptors.mesh.solid_readers import is_solid_path
         from descriptors.mesh.tetrahedralize import tetrahedralize
+
+        if is_solid_path(args.mesh):
+            raise ValueError(
+                f"--tetrahedralize fills a closed surface; {args.mesh} is a tetrahedral mesh "
+                "already"
+            )
 
         V, F = load_mesh(args.mesh, largest_component=args.largest_component, weld=args.weld)
         V, T = tetrahedralize(V, F, args.tetrahedralize)
@@ -61,6 +72,19 @@ def read_solid_problem_from_args(args, bc: bool = True):
     if getattr(args, "weld", None) is not None:
         raise ValueError("--weld applies to triangle meshes; a tetrahedral mesh is read as is")
     return read_solid_problem(args.mesh, **options)
+
+
+def solid_boundary_faces(problem) -> np.ndarray:
+    """The boundary triangles of a prepared solid, oriented outwards (for a PLY of it)."""
+    from descriptors.topology.tetrahedra import face_orientation
+
+    topo = problem.discretization.topo
+    on = topo.boundary
+    F = topo.triangles[on].copy()
+    sign = face_orientation(problem.T, topo.triangle_cells[on, 0], topo.triangle_corners[on, 0])
+    # a cell of positive volume induces the outward orientation on its boundary triangles
+    F[sign < 0] = F[sign < 0][:, [0, 2, 1]]
+    return F
 
 
 def run_solid_spectrum(args, problem, t0: float) -> int:

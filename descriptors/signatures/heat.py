@@ -9,14 +9,22 @@ On the double cover the trivial heat kernel splits into the trivial and the ξ p
 HKS_trivial − HKS_ξ = 2 k̃_t(x̃, σx̃) ≥ 0: where the active loops pass, a section cools faster.
 
 Only the first K eigenpairs are known, so every sum here is truncated. The neglected tail is
-estimated with the local Weyl law (the spectral density at a point is ≈ 1/(4π) per unit of λ,
-for every bundle, since bundles are locally trivial):
+estimated with the local Weyl law (the spectral density at a point is ≈ 1/(4π) per unit of λ
+on a surface, ≈ √λ/(4π²) in a solid, for every bundle, since bundles are locally trivial):
 
-    Σ_{k>K} e^{−tλ_k} f_k(x)² ≈ ∫_{λ_K}^∞ e^{−tλ} dλ/(4π) = e^{−tλ_K} / (4πt),
+    surface:  Σ_{k>K} e^{−tλ_k} f_k(x)² ≈ ∫_{λ_K}^∞ e^{−tλ} dλ/(4π) = e^{−tλ_K} / (4πt),
+    solid:    Σ_{k>K} e^{−tλ_k} f_k(x)² ≈ ∫_{λ_K}^∞ e^{−tλ} √λ dλ/(4π²)
+                                         = Γ(3/2, tλ_K) / (4π² t^{3/2}),
 
-and for the trace the same times the area. :attr:`HeatKernelSignature.tail` holds that estimate
-relative to the truncated value; :meth:`HeatKernelSignature.converged` tells the times at
-which it is small at every vertex.
+(at λ_K = 0 both are the heat kernel's (4πt)^{−d/2}), and for the trace the same times
+the area or the volume. :attr:`HeatKernelSignature.tail` holds that estimate relative to the
+truncated value; :meth:`HeatKernelSignature.converged` tells the times at which it is small at
+every vertex.
+
+On a solid (a :class:`~descriptors.bundles.solid_problem.SolidProblem`'s spectra) the
+eigenvectors are orthonormal for the solid's mass matrix, the L² product over its volume, so
+f_k(x)² and the HKS are densities per unit volume: on the flat 3-torus every vertex has
+HKS = Z(t) / V.
 """
 
 from __future__ import annotations
@@ -25,6 +33,9 @@ import logging
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.special import gamma, gammaincc
+
+from descriptors.bundles.solid_problem import SolidProblem
 
 log = logging.getLogger(__name__)
 
@@ -54,7 +65,8 @@ class HeatKernelSignature:
     tail : (n, T) array
         Estimated relative truncation error of the unscaled HKS (local Weyl law, see module).
     trace_tail : (T,) array
-        Estimated relative truncation error of the trace (needs the area; NaN without it).
+        Estimated relative truncation error of the trace (needs the area or the volume; NaN
+        without it).
     chi : str
         Bundle label ('' if not known).
     scaled : bool
@@ -176,16 +188,21 @@ def heat_trace(eigenvalues: np.ndarray, times) -> np.ndarray:
     return np.exp(-np.outer(t, lam)).sum(axis=1)
 
 
-def weyl_tail(eigenvalues: np.ndarray, times, area: float | None = None) -> np.ndarray:
-    """Local Weyl estimate of the neglected tail Σ_{k>K} e^{−tλ_k} f_k(x)² ≈ e^{−tλ_K}/(4πt).
+def weyl_tail(
+    eigenvalues: np.ndarray, times, measure: float | None = None, dimension: int = 2
+) -> np.ndarray:
+    """Local Weyl estimate of the neglected tail Σ_{k>K} e^{−tλ_k} f_k(x)² (see the module).
 
     Parameters
     ----------
     eigenvalues : (K,) array
         Ascending; λ_K is the last one.
     times : (T,) array-like
-    area : float, optional
-        If given, the estimate for the heat trace (times the area) instead of a point.
+    measure : float, optional
+        If given, the estimate for the heat trace (times the area of a surface, the volume of
+        a solid) instead of a point.
+    dimension : {2, 3}
+        2 for a surface, e^{−tλ_K} / (4πt); 3 for a solid, Γ(3/2, tλ_K) / (4π² t^{3/2}).
 
     Returns
     -------
@@ -193,8 +210,15 @@ def weyl_tail(eigenvalues: np.ndarray, times, area: float | None = None) -> np.n
     """
     t = _as_times(times)
     lam_k = float(np.max(eigenvalues))
-    tail = np.exp(-t * lam_k) / (4 * np.pi * t)
-    return tail * area if area is not None else tail
+    if dimension == 2:
+        tail = np.exp(-t * lam_k) / (4 * np.pi * t)
+    elif dimension == 3:
+        # gammaincc is the regularized upper incomplete gamma function Γ(a, x) / Γ(a)
+        x = t * max(lam_k, 0.0)
+        tail = gamma(1.5) * gammaincc(1.5, x) / (4 * np.pi**2 * t**1.5)
+    else:
+        raise ValueError(f"dimension must be 2 (surface) or 3 (solid), got {dimension}")
+    return tail * measure if measure is not None else tail
 
 
 def hks_values(
@@ -236,6 +260,7 @@ def heat_kernel_signature(
     scaled: bool = False,
     n_times: int = 100,
     area: float | None = None,
+    volume: float | None = None,
 ) -> HeatKernelSignature:
     """HKS of one bundle from its spectrum.
 
@@ -255,11 +280,17 @@ def heat_kernel_signature(
         Number of automatic times.
     area : float, optional
         Surface area, for the trace's truncation estimate.
+    volume : float, optional
+        Volume of a solid instead: the truncation estimates are then those of three
+        dimensions (give ``area`` or ``volume``, not both).
 
     Returns
     -------
     HeatKernelSignature
     """
+    if area is not None and volume is not None:
+        raise ValueError("give the area of a surface or the volume of a solid, not both")
+    dimension, measure = (2, area) if volume is None else (3, volume)
     lam = np.asarray(bundle.eigenvalues, dtype=np.float64)
     X = np.asarray(bundle.eigenvectors)
     n = X.shape[0] if n_vertices is None else int(n_vertices)
@@ -269,9 +300,13 @@ def heat_kernel_signature(
     raw = hks_values(lam, X[:n], t)
     Z = heat_trace(lam, t)
     with np.errstate(divide="ignore", invalid="ignore"):
-        tail = weyl_tail(lam, t)[None, :] / raw
+        tail = weyl_tail(lam, t, dimension=dimension)[None, :] / raw
         tail = np.where(raw > 0, tail, np.inf)
-        trace_tail = weyl_tail(lam, t, area) / Z if area is not None else np.full(t.size, np.nan)
+        trace_tail = (
+            weyl_tail(lam, t, measure, dimension) / Z
+            if measure is not None
+            else np.full(t.size, np.nan)
+        )
     values = raw / Z[None, :] if scaled else raw
     return HeatKernelSignature(
         values=values,
@@ -285,12 +320,23 @@ def heat_kernel_signature(
     )
 
 
+def problem_measure(problem) -> dict:
+    """``{"area": A}`` of a prepared surface or ``{"volume": V}`` of a prepared solid: the
+    keyword of :func:`heat_kernel_signature` that gives its truncation estimates."""
+    if isinstance(problem, SolidProblem):
+        return {"volume": problem.info.volume}
+    return {"area": problem.info.area}
+
+
 def spectra_hks(
     spectra, times=None, scaled: bool = False, n_times: int = 100
 ) -> tuple[HeatKernelSignature, ...]:
     """HKS of every bundle of a :class:`descriptors.bundles.solve.Spectra` at common times.
 
-    Default times: :func:`auto_times` of the trivial bundle if present, else of the first.
+    The spectra may be a surface's or a solid's
+    (:func:`descriptors.bundles.solid_solve.solve_solid_bundles`); values are taken at the
+    vertices. Default times: :func:`auto_times` of the trivial bundle if present, else of the
+    first.
 
     Returns
     -------
@@ -301,7 +347,7 @@ def spectra_hks(
         ref = next((b for b in spectra.bundles if b.trivial), spectra.bundles[0])
         times = auto_times(ref.eigenvalues, n_times)
     return tuple(
-        heat_kernel_signature(b, times, p.info.vertices, scaled, area=p.info.area)
+        heat_kernel_signature(b, times, p.info.vertices, scaled, **problem_measure(p))
         for b in spectra.bundles
     )
 

@@ -15,12 +15,27 @@ Dirichlet condition removed it; nontrivial bundles have no zero eigenvalue and d
     Trivial block, then the nontrivial bundles' blocks ordered lexicographically by their
     spectra. Independent of the generators; jumps where two bundles swap rank.
 
-Normalization: ``area`` (λ·A, the Shape-DNA and LaPy convention), ``weyl`` (λ·A/4π, so that
-λ_k ≈ k by Weyl's law), ``none``. ``reweight`` divides value i of each block by i (1-based).
+Normalization (removes the scale: a shape scaled by s has eigenvalues λ/s²):
 
-A descriptor records how it was made; comparing descriptors made differently raises
-:class:`DescriptorMismatch`. Descriptors of shapes with different β have different lengths for
-every multi-bundle form and are never compared (also a mismatch).
+``area``
+    On a surface λ·A (the Shape-DNA and LaPy convention). On a solid of volume V the
+    scale-invariant product is λ·V^{2/3} (V scales as s³); the name stays ``area``, the
+    normalization by the shape's own measure |M|^{2/d}.
+``weyl``
+    The Weyl law's count N(λ) = |M| ω_d λ^{d/2} / (2π)^d, so that the k-th value is ≈ k in
+    every dimension (ω_d the volume of the unit ball): λ·A/(4π) on a surface, and on a solid
+    V λ^{3/2} / (6π²), the inverse of λ_k ≈ 6π² (k / V)^{2/3}. On a solid it is a power of
+    λ·V^{2/3} (its 3/2 power over 6π²), not a multiple: the log metric then measures 3/2
+    times the distances of ``area``, the Euclidean one weighs the high values more.
+``none``
+    λ as computed.
+
+``reweight`` divides value i of each block by i (1-based).
+
+A descriptor records how it was made, and of what (``kind``: ``surface`` or ``solid``);
+comparing descriptors made differently raises :class:`DescriptorMismatch`, so a solid's
+descriptor is never compared with a surface's. Descriptors of shapes with different β have
+different lengths for every multi-bundle form and are never compared (also a mismatch).
 """
 
 from __future__ import annotations
@@ -30,12 +45,14 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from descriptors.bundles.solid_problem import SolidProblem
 from descriptors.bundles.solve import Spectra
 from descriptors.topology.classes import all_chis
 
 FORMS = ("trivial", "labelled", "pooled", "ranked")
 NORMALIZATIONS = ("area", "weyl", "none")
 METRICS = ("euclidean", "log")
+KINDS = ("surface", "solid")
 
 
 class DescriptorMismatch(ValueError):
@@ -44,7 +61,10 @@ class DescriptorMismatch(ValueError):
 
 @dataclass(frozen=True)
 class DescriptorParams:
-    """How a descriptor was made; descriptors compare only when these are equal."""
+    """How a descriptor was made; descriptors compare only when these are equal.
+
+    ``kind`` is ``"surface"`` (a triangle mesh) or ``"solid"`` (a tetrahedral mesh).
+    """
 
     form: str
     k: int
@@ -53,6 +73,7 @@ class DescriptorParams:
     reweight: bool
     beta: int
     boundary_condition: str
+    kind: str = "surface"
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -82,11 +103,36 @@ def required_k(k: int) -> int:
     return k + 1
 
 
-def _normalize(lam: np.ndarray, area: float, normalization: str) -> np.ndarray:
+def shape_kind(problem) -> str:
+    """``"solid"`` for a prepared tetrahedral mesh, ``"surface"`` for a triangle mesh."""
+    return "solid" if isinstance(problem, SolidProblem) else "surface"
+
+
+def normalize(lam: np.ndarray, measure: float, normalization: str, dimension: int = 2):
+    """Eigenvalues scaled as ``normalization`` says (module docstring).
+
+    Parameters
+    ----------
+    lam : (K,) array
+    measure : float
+        Area of a surface (``dimension`` 2) or volume of a solid (3).
+    normalization : {"area", "weyl", "none"}
+    dimension : {2, 3}
+
+    Returns
+    -------
+    (K,) array
+    """
+    lam = np.asarray(lam, dtype=np.float64)
+    if dimension not in (2, 3):
+        raise ValueError(f"dimension must be 2 (surface) or 3 (solid), got {dimension}")
     if normalization == "area":
-        return lam * area
+        return lam * measure ** (2 / dimension)
     if normalization == "weyl":
-        return lam * area / (4 * np.pi)
+        if dimension == 2:
+            return lam * measure / (4 * np.pi)
+        # the sign keeps a rounding-negative value (a zero mode kept by k) real
+        return np.sign(lam) * np.abs(lam) ** 1.5 * measure / (6 * np.pi**2)
     return lam.copy()
 
 
@@ -107,9 +153,9 @@ def shape_dna(
     Parameters
     ----------
     spectra : Spectra
-        Must contain the trivial bundle with at least ``k + 1`` eigenvalues (``k`` when a
-        Dirichlet condition applies) and, for the multi-bundle forms, all 2^β bundles with at
-        least ``k`` eigenvalues each.
+        A surface's or a solid's. Must contain the trivial bundle with at least ``k + 1``
+        eigenvalues (``k`` when a Dirichlet condition applies) and, for the multi-bundle forms,
+        all 2^β bundles with at least ``k`` eigenvalues each.
     k : int, optional
         Values per bundle (default: as many as the spectra allow).
     form : {"trivial", "labelled", "pooled", "ranked"}
@@ -143,7 +189,8 @@ def shape_dna(
         k = min([len(have[trivial_chi]) - drop] + others)
     if k < 1:
         raise ValueError(f"descriptor needs k >= 1, got {k}")
-    area = problem.info.area
+    kind = shape_kind(problem)
+    measure, dimension = (problem.info.volume, 3) if kind == "solid" else (problem.info.area, 2)
 
     def block(chi: str, skip: int) -> np.ndarray:
         lam = have[chi]
@@ -151,7 +198,7 @@ def shape_dna(
             raise ValueError(
                 f"bundle {chi}: {len(lam)} eigenvalues computed, the descriptor needs {k + skip}"
             )
-        return _normalize(lam[skip : skip + k], area, normalization)
+        return normalize(lam[skip : skip + k], measure, normalization, dimension)
 
     blocks = [block(trivial_chi, drop)]
     if form != "trivial":
@@ -187,12 +234,18 @@ def shape_dna(
         reweight=bool(reweight),
         beta=int(beta),
         boundary_condition=problem.boundary_condition_label,
+        kind=kind,
     )
     return ShapeDNA(params, np.concatenate(blocks))
 
 
 def check_compatible(a: ShapeDNA, b: ShapeDNA) -> None:
     """Raise :class:`DescriptorMismatch` unless ``a`` and ``b`` were made the same way."""
+    if a.params.kind != b.params.kind:
+        raise DescriptorMismatch(
+            f"a {a.params.kind}'s descriptor cannot be compared with a {b.params.kind}'s: "
+            "their spectra are those of different dimensions"
+        )
     if not a.params.compatible_with(b.params):
         raise DescriptorMismatch(
             f"descriptors made differently cannot be compared: {a.params} vs {b.params}"
