@@ -177,3 +177,20 @@ def test_large_mesh_round_trip(tmp_path, monkeypatch):
         assert np.array_equal(V2, V) and np.array_equal(F2, F)
         fast, slow = both_readers(p, monkeypatch)
         assert fast == slow
+
+
+def test_decimal_columns_match_python_floats():
+    """numpy's block parser gives the numbers ``float`` gives, to the last bit, or declines."""
+    from descriptors.mesh.tokens import decimal_columns
+
+    rng = np.random.default_rng(7)
+    x = rng.standard_normal((500, 4)) * 10.0 ** rng.integers(-300, 300, (500, 4))
+    texts = [[f"{v:.17g}" for v in r] for r in x]
+    texts[0][0], texts[1][1], texts[2][2] = "1e5", "-0.0", "+.5E-3"
+    block = "\n".join(" ".join(r) for r in texts).encode()
+    got = decimal_columns(block, 500, 4, [0, 1, 2])
+    want = np.array([[float(t) for t in r[:3]] for r in texts])
+    assert got is not None and np.array_equal(got.view(np.uint64), want.view(np.uint64))
+    # what it does not judge goes back to the token-by-token path, which has the error
+    for bad in (b"1 2 nan", b"1 2 0x1p3", b"1 2 1_0", b"1 2 3.4.5", b"1 2 -", b"1 2 e5", b"1 2 3 4"):
+        assert decimal_columns(bad, 1, 3, [0, 1, 2]) is None, bad

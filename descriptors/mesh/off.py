@@ -11,6 +11,7 @@ from descriptors.mesh.tokens import (
     COMMENT,
     MAX_BREAKS_PER_ELEMENT,
     counted_faces,
+    decimal_columns,
     faces_from_rows,
     float_columns,
     floats,
@@ -90,8 +91,10 @@ def _read_off_fast(data: bytes, name: str) -> tuple[np.ndarray, np.ndarray] | No
     if k is None:
         return None
     # consecutive non-empty lines: only empty ones, without tokens, lie between them
-    tokens = data[int(begin[v][0]) : int(end[v][-1])].split()
-    V = float_columns(tokens, nv, k, [0, 1, 2])
+    block = data[int(begin[v][0]) : int(end[v][-1])]
+    V = decimal_columns(block, nv, k, [0, 1, 2])
+    if V is None:
+        V = float_columns(block.split(), nv, k, [0, 1, 2])
     if V is None:
         return None
     F = counted_faces(data, begin[f], end[f], ntok[f], name)

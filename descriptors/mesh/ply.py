@@ -8,6 +8,7 @@ from descriptors.mesh.errors import MeshError
 from descriptors.mesh.tokens import (
     MAX_BREAKS_PER_ELEMENT,
     counted_faces,
+    decimal_columns,
     faces_from_rows,
     float_columns,
     floats,
@@ -165,9 +166,11 @@ def _read_ply_ascii_fast(data: bytes, pos: int, elements) -> tuple[np.ndarray, n
                 return None
             if ntok[rows][0] != len(props):
                 return None
-            tokens = body[int(begin[rows][0]) : int(end[rows][-1])].split()
+            block = body[int(begin[rows][0]) : int(end[rows][-1])]
             cols = [pnames.index(c) for c in (b"x", b"y", b"z")]
-            V = float_columns(tokens, n, len(props), cols)
+            V = decimal_columns(block, n, len(props), cols)
+            if V is None:
+                V = float_columns(block.split(), n, len(props), cols)
             if V is None:
                 return None
         elif ename == b"face":

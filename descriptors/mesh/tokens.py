@@ -26,6 +26,7 @@ from descriptors.mesh.errors import MeshError
 _WHITESPACE = b" \t\n\r\x0b\x0c"
 _CONTROL = bytes(i for i in range(33) if i not in _WHITESPACE)
 _DIGITS_AND_SPACE = b"0123456789" + _WHITESPACE
+_DECIMAL_AND_SPACE = _DIGITS_AND_SPACE + b".eE+-"
 
 COMMENT = re.compile(rb"#[^\r\n]*")
 
@@ -186,6 +187,30 @@ def float_columns(tokens: list[bytes], n: int, k: int, cols: list[int]) -> np.nd
     except (ValueError, OverflowError, TypeError):
         return None
     return flat.reshape(n, k) if picked is tokens else flat.reshape(len(cols), n).T
+
+
+def decimal_columns(block: bytes, n: int, k: int, cols: list[int]) -> np.ndarray | None:
+    """Columns ``cols`` of a block of ``n`` rows of ``k`` plain decimal numbers, or None.
+
+    numpy's C parser reads the block at once, several times faster than one Python ``float``
+    per token; both round correctly, so the numbers are the same. Only digits, signs, points,
+    exponents and whitespace are accepted (no ``nan``, ``inf``, hexadecimal or underscores,
+    which :func:`float_columns` judges as ``float`` does), and every token must give exactly
+    one number: a malformed one stops the parser (an error here) or splits in two (a count
+    that no longer matches, since a token giving none is an error).
+    """
+    if block.translate(None, _DECIMAL_AND_SPACE):
+        return None
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        try:
+            vals = np.fromstring(block, dtype=np.float64, sep=" ")
+        except (ValueError, DeprecationWarning):
+            return None
+    if vals.size != n * k:
+        return None
+    vals = vals.reshape(n, k)
+    return vals if cols == list(range(k)) else np.ascontiguousarray(vals[:, cols])
 
 
 def digit_ints(block: bytes, count: int) -> np.ndarray | None:
