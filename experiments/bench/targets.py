@@ -12,7 +12,7 @@ LaPy and bundledna alternate. Cases:
   the peak memory of every worker;
 - one flat U(1) spectrum against one real bundle on a 20k torus (solve time only; the
   generators' oriented crossings, per mesh like the real bundles' transition sets, are counted
-  with prepare);
+  with prepare), and the tangent bundle TM (``tangent=1``) against the same real bundle;
 - P2 and P3 (trivial, k = 50) on a 22k-vertex genus-2 mesh, default solver vs ARPACK path.
 
 Phases: read (parsing the file), prepare (validation, topology, generators, FE space),
@@ -182,6 +182,18 @@ def run_targets(out: Path, reps: int) -> dict:
             in_process["U(1) a=(0.3, 0)"] / in_process["real χ=10"]
         )
     doc["cases"]["torus 20k U(1) vs real"] = case
+
+    # 3b. the tangent bundle against the same real bundle (a connection with curvature; the
+    # complex factor CHOLMOD's own, no embedding)
+    rows = _alternate({"real χ=10": {**base, "bundles": "10"}, "TM": {**base, "tangent": 1}}, reps)
+    case = {name: _phases(r) for name, r in rows.items()}
+    if case["real χ=10"]["wall"] and case["TM"]["wall"]:
+        in_process = {
+            name: np.median([x["t_solve"] for x in r if "error" not in x])
+            for name, r in rows.items()
+        }
+        case["spectrum_ratio_tm_vs_real"] = float(in_process["TM"] / in_process["real χ=10"])
+    doc["cases"]["torus 20k TM vs real"] = case
 
     # 4. higher orders: default solver against the ARPACK path
     for order, mesh in ((2, "genus2 22k"), (3, "genus2 22k")):

@@ -101,7 +101,17 @@ def run_bundledna(task) -> dict:
     # serial unless asked: a task's timings should not depend on the machine's core count
     opts.setdefault("workers", 1)
     peaks = _ChildPeaks() if opts["workers"] != 1 else None
-    if task.get("holonomy") is not None:
+    if task.get("tangent") or task.get("degree"):
+        from descriptors.bundles.connection_spectrum import connection_spectrum
+
+        opts.pop("workers")
+        opts.pop("keep_eigenvectors", None)
+        c = connection_spectrum(
+            problem, task.get("tangent", 0), task.get("degree", 0), task.get("holonomy"),
+            k=task["k"], keep_eigenvectors=False, **opts,
+        )  # fmt: skip
+        results, chis = [c], [f"TM^{task.get('tangent', 0)} L_{task.get('degree', 0)}"]
+    elif task.get("holonomy") is not None:
         from descriptors.bundles.holonomy import holonomy_spectrum
 
         opts.pop("workers")
