@@ -1,8 +1,6 @@
 """bundledna: the command line over ``descriptors``, ``retrieval`` and ``experiments``."""
 
-from importlib.metadata import PackageNotFoundError, version
+from descriptors.common.provenance import package_version
 
-try:
-    __version__ = version("bundledna")
-except PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0.0.0"
+# a source tree that is not installed has no version
+__version__ = package_version("bundledna") or "0.0.0"
