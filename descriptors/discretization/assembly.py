@@ -22,7 +22,11 @@ from descriptors.discretization.lagrange_triangle import (
     local_matrices,
     reference_tensors,
 )
-from descriptors.discretization.transport import gauge_factors, transition_gauge
+from descriptors.discretization.transport import (
+    gauge_factors,
+    representative_dtype,
+    transition_gauge,
+)
 from descriptors.mesh.measure import face_areas_from_lengths
 from descriptors.topology.edges import EdgeTopology, edge_topology, stable_order
 
@@ -179,9 +183,9 @@ def discretize(
         indices=indices,
         stiffness=stiffness,
         mass=mass,
-        rep_face=rep // (nl * nl),
-        rep_p=(rep // nl) % nl,
-        rep_q=rep % nl,
+        rep_face=(rep // (nl * nl)).astype(representative_dtype(m)),
+        rep_p=((rep // nl) % nl).astype(np.int8),
+        rep_q=(rep % nl).astype(np.int8),
     )
 
 
@@ -239,9 +243,9 @@ def _p1_pattern(F: np.ndarray, L: np.ndarray, area: np.ndarray, topo: EdgeTopolo
     stiffness[pos_lh] = stiffness[pos_hl] = np.bincount(fe, weights=off_k.ravel(), minlength=ne)
     mass[pos_lh] = mass[pos_hl] = np.bincount(fe, weights=off_m, minlength=ne)
 
-    rep_face = np.empty(nnz, dtype=np.int64)
-    rep_p = np.empty(nnz, dtype=np.int64)
-    rep_q = np.empty(nnz, dtype=np.int64)
+    rep_face = np.empty(nnz, dtype=representative_dtype(len(F)))
+    rep_p = np.empty(nnz, dtype=np.int8)
+    rep_q = np.empty(nnz, dtype=np.int8)
     first_corner = by_vertex[starts]
     rep_face[dpos] = first_corner // 3
     rep_p[dpos] = rep_q[dpos] = first_corner % 3

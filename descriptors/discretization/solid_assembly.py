@@ -22,7 +22,7 @@ from descriptors.discretization.lagrange_tetrahedron import (
     reference_tensors,
 )
 from descriptors.discretization.solid_signs import solid_transition_gauge
-from descriptors.discretization.transport import gauge_factors
+from descriptors.discretization.transport import gauge_factors, representative_dtype
 from descriptors.mesh.solid_measure import volumes_from_lengths
 from descriptors.topology.edges import stable_order
 from descriptors.topology.tetrahedra import (
@@ -216,9 +216,9 @@ def discretize_solid(
         indices=indices,
         stiffness=np.add.reduceat(K.ravel()[order_], starts),
         mass=np.add.reduceat(M.ravel()[order_], starts),
-        rep_cell=rep // (nl * nl),
-        rep_p=(rep // nl) % nl,
-        rep_q=rep % nl,
+        rep_cell=(rep // (nl * nl)).astype(representative_dtype(m)),
+        rep_p=((rep // nl) % nl).astype(np.int8),
+        rep_q=(rep % nl).astype(np.int8),
     )
 
 
@@ -276,9 +276,9 @@ def _p1_assembly(
     a, b = LOCAL_EDGES[k, 0], LOCAL_EDGES[k, 1]
     lo_at_a = T[cell, a] == lo
     p_lo, p_hi = np.where(lo_at_a, a, b), np.where(lo_at_a, b, a)
-    rep_cell = np.empty(nnz, dtype=np.int64)
-    rep_p = np.empty(nnz, dtype=np.int64)
-    rep_q = np.empty(nnz, dtype=np.int64)
+    rep_cell = np.empty(nnz, dtype=representative_dtype(len(T)))
+    rep_p = np.empty(nnz, dtype=np.int8)
+    rep_q = np.empty(nnz, dtype=np.int8)
     rep_cell[dpos] = first_corner // 4
     rep_p[dpos] = rep_q[dpos] = first_corner % 4
     rep_cell[pos_lh] = rep_cell[pos_hl] = cell

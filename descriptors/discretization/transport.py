@@ -119,6 +119,16 @@ def phase_gauge(
     return node_gauge(corner, edge, order)
 
 
+def representative_dtype(count: int) -> type:
+    """The integer type of representative face (or cell) indices below ``count``.
+
+    Every nonzero of a matrix keeps one (nnz,) array of them and two of its local nodes
+    (int8: at most ten nodes per element); int32 where it can hold the indices halves the
+    first and saves a few per cent of a large mesh's peak memory.
+    """
+    return np.int32 if count < np.iinfo(np.int32).max else np.int64
+
+
 def gauge_factors(
     gauge: np.ndarray, rep_face: np.ndarray, rep_p: np.ndarray, rep_q: np.ndarray
 ) -> np.ndarray:
@@ -129,7 +139,8 @@ def gauge_factors(
     gauge : (m, nl) array
         Real ±1 or complex unit scalars.
     rep_face, rep_p, rep_q : (nnz,) int arrays
-        One face containing each nonzero's two nodes, and their local indices in it.
+        One face containing each nonzero's two nodes (:func:`representative_dtype`), and
+        their local indices in it (int8).
 
     Returns
     -------
