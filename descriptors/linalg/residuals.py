@@ -62,8 +62,10 @@ def polish(A, B, lam, X, shift, fac):
     lam, X, res
         Sorted by eigenvalue.
     """
-    AX, BX = A @ X, B @ X
-    res = residual_norms(AX, BX, lam, shift)
+    # Each n x k product is as large as X: every one is released as soon as it has served,
+    # so that the polishing, the last step of a solve, does not set the process's peak
+    BX = B @ X
+    res = residual_norms(A @ X, BX, lam, shift)
     bad = np.flatnonzero(res > POLISH_RESIDUAL)
     if not bad.size:
         return lam, X, res
@@ -76,6 +78,7 @@ def polish(A, B, lam, X, shift, fac):
         # nearly exact), what it left is rounding of what it removed, and one pass is enough
         if np.all(np.linalg.norm(c, axis=0) <= 0.5 / np.abs(lam[bad] - shift)):
             break
+    del BX
     BY = B @ Y
     M = herm_dot(Y, BY)
     L = np.linalg.cholesky(0.5 * (M + conj_t(M)))
@@ -85,9 +88,12 @@ def polish(A, B, lam, X, shift, fac):
     H = herm_dot(Y, AY)
     mu, U = np.linalg.eigh(0.5 * (H + conj_t(H)))
     X[:, bad], lam = Y @ U, lam.copy()
+    del Y
     lam[bad] = mu
     res = res.copy()
-    res[bad] = residual_norms(AY @ U, BY @ U, mu, shift)
+    AY = AY @ U
+    BY = BY @ U
+    res[bad] = residual_norms(AY, BY, mu, shift)
     order = np.argsort(lam, kind="stable")
     log.debug("polished %d eigenpairs; max residual %.1e", bad.size, res.max())
     return lam[order], np.ascontiguousarray(permute_columns(X, order)), res[order]
