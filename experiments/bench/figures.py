@@ -33,6 +33,8 @@ def markdown(doc: dict) -> str:
         L += [targets_markdown(doc["targets"])]
     if doc.get("solid"):
         L += [solid_markdown(doc["solid"])]
+    if doc.get("sweep"):
+        L += [sweep_markdown(doc["sweep"])]
     if doc.get("compare"):
         L += [
             "## Sizes and real meshes",
@@ -201,6 +203,41 @@ def solid_markdown(doc: dict) -> str:
             f"{doc['ratio_in_process']:.3f} in process; max relative eigenvalue difference "
             f"{doc['eig_rel_diff']:.1e}; largest residual {_f(ours.get('max_residual'), '{:.1e}')}."
         )
+    return "\n".join(lines) + "\n"
+
+
+def sweep_markdown(doc: dict) -> str:
+    """The size sweep (:mod:`experiments.bench.sweep`): its table and fitted exponents."""
+    lines = [
+        f"## Size sweep (trivial P1, k = {doc['k']}, one run per size, one BLAS thread)",
+        "",
+        "Whole-process seconds and in-process phases; ratio = bundledna / LaPy 1.7 (whole "
+        "process), memory = peak RSS ratio.",
+        "",
+        "| mesh | V | wall s | LaPy s | ratio | memory | "
+        + " | ".join(doc["phases"])
+        + " | solves | peak MiB |",
+        "|---|---:|---:|---:|---:|---:|" + "---:|" * (len(doc["phases"]) + 2),
+    ]
+
+    def f(x, fmt="{:.2f}"):
+        return "—" if x is None else fmt.format(x)
+
+    for r in doc["rows"]:
+        if "error" in r:
+            lines.append(f"| {r['kind']} | — | error: {r['error']} |")
+            continue
+        lines.append(
+            f"| {r['kind']} | {r['vertices']} | {f(r['wall'])} | {f(r.get('lapy_wall'))} | "
+            f"{f(r.get('ratio'), '{:.3f}')} | {f(r.get('rss_ratio'), '{:.2f}')} | "
+            + " | ".join(f(r[p]) for p in doc["phases"])
+            + f" | {f(r['solve_count'], '{}')} | {f(r['rss_mib'], '{:.0f}')} |"
+        )
+    lines += ["", "Fitted exponents (slope of log time against log vertices):", ""]
+    names = ("wall", *doc["phases"], "lapy_wall")
+    lines += ["| mesh | " + " | ".join(names) + " |", "|---|" + "---:|" * len(names)]
+    for kind, ex in doc["exponents"].items():
+        lines.append(f"| {kind} | " + " | ".join(f(ex.get(n)) for n in names) + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -1,8 +1,8 @@
 """Benchmark driver: bundledna vs LaPy, solver variants, accuracy per second, growth with size.
 
 Run ``python -m experiments.bench [--quick] [--reps N] [--out DIR] [--only PART]``; with
-``--only targets`` or ``--only solid`` that part alone runs and replaces its section of an
-existing results file. Every timed run is a
+``--only targets``, ``--only solid`` or ``--only sweep`` that part alone runs and replaces its
+section of an existing results file. Every timed run is a
 fresh ``python -m experiments.bench.worker`` subprocess with ``OPENBLAS_NUM_THREADS=1``
 (also OMP/MKL); wall time is measured around the whole process and peak memory is that
 process's own high-water mark (VmHWM, read by the worker), identically for both tools. LaPy
@@ -34,6 +34,7 @@ from experiments.bench.studies import (
     scaling_study,
     variants,
 )
+from experiments.bench.sweep import plot_sweep, run_sweep
 from experiments.bench.targets import run_targets
 
 
@@ -61,9 +62,9 @@ def main(argv=None) -> int:
     )
     ap.add_argument(
         "--only",
-        choices=("targets", "solid"),
+        choices=("targets", "solid", "sweep"),
         default=None,
-        help="run this part alone (the eigensolver targets, or the solid row)",
+        help="run this part alone (the eigensolver targets, the solid row or the size sweep)",
     )
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", stream=sys.stderr)
@@ -92,6 +93,9 @@ def main(argv=None) -> int:
         doc["targets"] = run_targets(out, reps)
         (out / "results.json").write_text(json.dumps(doc, indent=1, default=float))
         doc["solid"] = run_solid(out, reps)
+        (out / "results.json").write_text(json.dumps(doc, indent=1, default=float))
+        doc["sweep"] = run_sweep(out)
+        plot_sweep(doc["sweep"], out / "sweep.png")
         (out / "results.json").write_text(json.dumps(doc, indent=1, default=float))
     meshes = make_meshes(out, sizes)
 
@@ -198,7 +202,13 @@ def _only(part: str, out: Path, reps: int, doc: dict, t_start: float) -> int:
     path = out / "results.json"
     if path.exists():
         doc = json.loads(path.read_text())
-    doc[part] = run_targets(out, reps) if part == "targets" else run_solid(out, reps)
+    if part == "targets":
+        doc[part] = run_targets(out, reps)
+    elif part == "solid":
+        doc[part] = run_solid(out, reps)
+    else:
+        doc[part] = run_sweep(out)
+        plot_sweep(doc[part], out / "sweep.png")
     doc.setdefault("duration_s", time.perf_counter() - t_start)
     path.write_text(json.dumps(doc, indent=1, default=float))
     (out / "results.md").write_text(markdown(doc))

@@ -48,7 +48,7 @@ PHASES = ("t_read", "t_setup", "t_order", "t_factorization", "t_solves", "t_prod
 PHASE_NAMES = ("read", "prepare", "order", "factorization", "solves", "products", "dense")
 
 
-def _write_off(path: Path, V: np.ndarray, F: np.ndarray) -> Path:
+def write_off(path: Path, V: np.ndarray, F: np.ndarray) -> Path:
     import igl
 
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -63,14 +63,14 @@ def target_meshes(out: Path) -> dict:
 
     meshes = {}
     V, F = fibonacci_sphere(100_000)
-    meshes["sphere 100k"] = _write_off(out / "sphere_100k.off", V, F)
+    meshes["sphere 100k"] = write_off(out / "sphere_100k.off", V, F)
     V, F = read_mesh(MESHES / "eight.off")
     V2, F2 = igl.upsample(V, F, 2)
-    meshes["genus2 89k"] = _write_off(out / "eight_x2.off", V2, F2)
+    meshes["genus2 89k"] = write_off(out / "eight_x2.off", V2, F2)
     V1, F1 = igl.upsample(V, F, 1)
-    meshes["genus2 22k"] = _write_off(out / "eight_x1.off", V1, F1)
-    meshes["genus2 6k"] = _write_off(out / "eight.off", V, F)
-    meshes["torus 20k"] = _write_off(out / "torus_20k.off", *torus_of_revolution(1.0, 0.4, 224, 90))
+    meshes["genus2 22k"] = write_off(out / "eight_x1.off", V1, F1)
+    meshes["genus2 6k"] = write_off(out / "eight.off", V, F)
+    meshes["torus 20k"] = write_off(out / "torus_20k.off", *torus_of_revolution(1.0, 0.4, 224, 90))
     return {k: str(v) for k, v in meshes.items()}
 
 

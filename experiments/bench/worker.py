@@ -130,6 +130,7 @@ def run_bundledna(task) -> dict:
         "max_residual": max(float(b.residuals.max()) for b in results),
         "solves": sum(b.solver.solves for b in results),
         "n_dofs": problem.discretization.n_dofs,
+        "vertices": len(problem.V),
         "beta": problem.beta,
         "generators": gen,
         "t_read": t_read,
