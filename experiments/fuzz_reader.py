@@ -2,14 +2,19 @@
 
     python -m experiments.fuzz_reader --seconds 300               # fuzz read_mesh
     python -m experiments.fuzz_reader --seconds 30 --target igl   # show libigl's own failures
+    python -m experiments.fuzz_reader --seconds 300 --target solid  # the tetrahedral readers
     python -m experiments.fuzz_reader --make-seeds                # (re)write the seed files
+    python -m experiments.fuzz_reader --make-seeds --target solid  # the solid seed files
 
 Hypothesis draws the mutations (a seed file, then a list of edits: truncation, byte flips and
 insertions, random bytes, header counts made huge or negative, numbers replaced by NaN/Inf/
 overflowing tokens, non-UTF-8 bytes, deleted/duplicated lines, splices of two seeds, a wrong
 extension). Each input is written to a temporary file and handed to a *worker subprocess*
 (:mod:`experiments.fuzz_worker`, address space limited by RLIMIT_AS) that runs ``read_mesh``
-and ``validate_mesh``; the parent waits with a timeout, so a crash (the worker dies on a
+and ``validate_mesh`` (``read_solid`` and ``validate_solid`` for the ``solid`` target, whose
+seeds are the Gmsh 2.2/4.1 ASCII/binary, Medit, VTK/VTU ASCII/binary and TetGen files in
+``seeds/solids``; a TetGen ``.node`` goes with its ``.ele``, unmutated or mutated by the same
+edits); the parent waits with a timeout, so a crash (the worker dies on a
 signal), a hang (timeout), a memory blow-up (MemoryError or death under the limit) or any
 exception other than MeshError is recorded as a finding, the input is saved under ``--out``
 and the worker restarted. Exit status 1 when anything was found.
@@ -35,11 +40,28 @@ from pathlib import Path
 import igl
 import numpy as np
 
+from descriptors.surfaces.solids import solid_torus
 from descriptors.surfaces.sphere import sphere
 from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 
 SEEDS = Path(__file__).resolve().parents[1] / "tests" / "robustness" / "seeds"
 EXTENSIONS = (".off", ".obj", ".ply", ".stl")
+SOLID_SEEDS = SEEDS / "solids"
+SOLID_EXTENSIONS = (".msh", ".mesh", ".vtk", ".vtu", ".node", ".ele")
+
+# (file name, meshio format, binary) of the solid seeds
+_SOLID_FORMATS = (
+    ("ascii22.msh", "gmsh22", False),
+    ("binary22.msh", "gmsh22", True),
+    ("ascii41.msh", "gmsh", False),
+    ("binary41.msh", "gmsh", True),
+    ("medit.mesh", "medit", None),
+    ("ascii.vtk", "vtk", False),
+    ("binary.vtk", "vtk", True),
+    ("ascii.vtu", "vtu", False),
+    ("binary.vtu", "vtu", True),
+    ("tetgen.node", "tetgen", None),
+)
 TIMEOUT = 10.0  # seconds per input; the largest seed reads in milliseconds
 
 _TOKENS = (
@@ -181,11 +203,33 @@ def make_seeds(folder: Path = SEEDS) -> list[Path]:
     return written
 
 
-def seed_files(folder: Path = SEEDS) -> list[Path]:
+def make_solid_seeds(folder: Path = SOLID_SEEDS) -> list[Path]:
+    """Write a small solid torus (36 cells) in every solid format into ``folder`` (meshio)."""
+    import meshio
+
+    folder.mkdir(parents=True, exist_ok=True)
+    V, T = solid_torus(1.0, 0.4, 6, 1)
+    written = []
+    for name, fmt, binary in _SOLID_FORMATS:
+        p = folder / name
+        kwargs = {} if binary is None else {"binary": binary}
+        meshio.write(str(p), meshio.Mesh(V, [("tetra", T)]), file_format=fmt, **kwargs)
+        written.append(p)
+    written.append(folder / "tetgen.ele")
+    return written
+
+
+def seed_files(folder: Path = SEEDS, extensions: tuple[str, ...] = EXTENSIONS) -> list[Path]:
     """The seed meshes plus kept regression inputs (``folder/regressions``)."""
-    files = [p for p in sorted(folder.glob("*")) if p.suffix in EXTENSIONS]
-    files += [p for p in sorted((folder / "regressions").glob("*")) if p.suffix in EXTENSIONS]
+    files = [p for p in sorted(folder.glob("*")) if p.suffix in extensions]
+    files += [p for p in sorted((folder / "regressions").glob("*")) if p.suffix in extensions]
     return files
+
+
+def _companion(path: Path) -> Path | None:
+    """The other half of a TetGen pair (``.node`` <-> ``.ele``), or None."""
+    other = {".node": ".ele", ".ele": ".node"}.get(path.suffix)
+    return path.with_suffix(other) if other else None
 
 
 def _number_spans(data: bytes) -> list[tuple[int, int]]:
@@ -272,16 +316,25 @@ def fuzz(
     """Fuzz for ``seconds``; findings (status, saved path) in the returned report."""
     from hypothesis import strategies as st
 
-    seeds = [p.read_bytes() for p in seed_files()]
-    seed_ext = [p.suffix for p in seed_files()]
+    solid = target == "solid"
+    folder, extensions = (SOLID_SEEDS, SOLID_EXTENSIONS) if solid else (SEEDS, EXTENSIONS)
+    files = seed_files(folder, extensions)
+    seeds = [p.read_bytes() for p in files]
+    seed_ext = [p.suffix for p in files]
+    # a TetGen seed's other half, written beside the input (mutated now and then)
+    partner = {}
+    for i, p in enumerate(files):
+        c = _companion(p)
+        if c is not None and c.exists():
+            partner[i] = c.read_bytes()
     if not seeds:
-        raise SystemExit(f"no seed files in {SEEDS}: run with --make-seeds")
+        raise SystemExit(f"no seed files in {folder}: run with --make-seeds")
     op = st.tuples(st.integers(0, 8), st.floats(0, 1), st.floats(0, 1), st.integers(0, 1 << 16))
     case = st.tuples(
         st.integers(0, len(seeds) - 1),
         st.integers(0, len(seeds) - 1),
         st.lists(op, min_size=1, max_size=4),
-        st.sampled_from([None, *EXTENSIONS]),
+        st.sampled_from([None, *extensions]),
     )
     report = Report()
     worker = _Worker(target)
@@ -296,6 +349,10 @@ def fuzz(
                 data = mutate(seeds[i], seeds[j], ops)
                 path = tmp / f"input{ext or seed_ext[i]}"
                 path.write_bytes(data)
+                pair = _companion(path)
+                if pair is not None:
+                    half = partner.get(i, seeds[i])
+                    pair.write_bytes(mutate(half, half, ops) if ops[0][3] % 3 == 0 else half)
                 status = worker.run(str(path))
                 report.inputs += 1
                 key = status.split(":")[0]
@@ -307,9 +364,14 @@ def fuzz(
                         out.mkdir(parents=True, exist_ok=True)
                         saved = out / f"{key}-{digest}{path.suffix}"
                         shutil.copyfile(path, saved)
+                        if pair is not None:
+                            shutil.copyfile(pair, saved.with_suffix(pair.suffix))
                     report.findings.append((status, str(saved)))
                     if log:
                         log(f"FOUND {status} -> {saved}")
+                for p in (path, pair):
+                    if p is not None:
+                        p.unlink(missing_ok=True)
                 if time.monotonic() - t0 >= seconds:
                     break
     finally:
@@ -337,9 +399,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seconds", type=float, default=60.0, help="time budget (default 60)")
     ap.add_argument(
         "--target",
-        choices=("reader", "igl"),
+        choices=("reader", "igl", "solid"),
         default="reader",
-        help="reader: descriptors.mesh.readers (default); igl: libigl read + cotmatrix",
+        help="reader: descriptors.mesh.readers (default); igl: libigl read + cotmatrix; "
+        "solid: descriptors.mesh.solid_readers + validate_solid",
     )
     ap.add_argument(
         "--out",
@@ -351,7 +414,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--make-seeds", action="store_true", help="write the seed files and exit")
     args = ap.parse_args(argv)
     if args.make_seeds:
-        for p in make_seeds():
+        for p in make_solid_seeds() if args.target == "solid" else make_seeds():
             print(p, file=sys.stderr)
         return 0
 

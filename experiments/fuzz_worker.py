@@ -1,4 +1,4 @@
-"""The reader fuzzer's worker: ``python -m experiments.fuzz_worker reader|igl``.
+"""The reader fuzzer's worker: ``python -m experiments.fuzz_worker reader|igl|solid``.
 
 Reads the file names on stdin, one a line, and answers each with one JSON line
 ``{"status": ...}``: ``read``, ``refused`` (a one-line MeshError, or libigl's own refusal) or
@@ -17,13 +17,16 @@ import sys
 
 from descriptors.mesh.errors import MeshError
 from descriptors.mesh.readers import read_mesh
+from descriptors.mesh.solid_readers import read_solid
+from descriptors.mesh.solid_validate import validate_solid
 from descriptors.mesh.validate import validate_mesh
 
 MEMORY_LIMIT = 2 << 30  # RLIMIT_AS, bytes
 
 
 def serve(target: str) -> None:
-    """Answer the file names on stdin until it closes (``target``: ``reader`` or ``igl``)."""
+    """Answer the file names on stdin until it closes (``target``: ``reader``, ``igl`` or
+    ``solid``, the tetrahedral readers)."""
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
     logging.disable(logging.CRITICAL)
     if target == "igl":
@@ -41,6 +44,9 @@ def serve(target: str) -> None:
                 V, F = igl.read_triangle_mesh(path)
                 if F.size and F.shape[1] == 3 and len(V):
                     igl.cotmatrix(np.asarray(V, float), np.asarray(F, np.int64))
+                status = "read"
+            elif target == "solid":
+                validate_solid(*read_solid(path))
                 status = "read"
             else:
                 V, F = read_mesh(path)

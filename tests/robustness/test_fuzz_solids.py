@@ -11,7 +11,7 @@ import sys
 import time
 from pathlib import Path
 
-from experiments.fuzz_reader import mutate
+from experiments.fuzz_reader import SOLID_SEEDS, fuzz, mutate, seed_files
 from tests.test_solid_readers import FORMATS, _solid, _write
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -102,3 +102,16 @@ def test_short_bounded_fuzz(tmp_path):
     assert len(statuses) == len(inputs)
     assert sum(s == "refused" for s in statuses.values()) > 60
     assert seconds < 30
+
+
+def test_fuzzer_solid_target(tmp_path):
+    """``python -m experiments.fuzz_reader --target solid`` for a few seconds: the seed files
+    of every solid format are there, the worker answers, nothing is found."""
+    seeds = {
+        p.name for p in seed_files(SOLID_SEEDS, (".msh", ".mesh", ".vtk", ".vtu", ".node", ".ele"))
+    }
+    assert {"ascii22.msh", "binary41.msh", "medit.mesh", "binary.vtu", "tetgen.node"} <= seeds
+    report = fuzz(6.0, target="solid", out=tmp_path / "findings", batch=20)
+    assert not report.findings, report.findings
+    assert report.inputs >= 40
+    assert report.statuses.get("refused", 0) > 0
