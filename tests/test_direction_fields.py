@@ -47,6 +47,56 @@ def test_indices_sum_to_the_euler_characteristic(name):
         assert np.allclose(f.indices * n, np.rint(f.indices * n))
         assert np.all(np.abs(f.indices) <= 1)
 
+        assert f.boundary.size == 0
+
+
+OPEN_MESHES = ["chipped-torus.obj", "eight-hole.off", "lionstatue.obj", "train-station.off"]
+
+
+def _punctured_sphere(name: str):
+    """A subdivided icosahedron with faces removed: a disk, an annulus, a sphere with 3 holes."""
+    V, F = sphere(4)
+    c = V[F].mean(axis=1)
+    keep = {
+        "disk": c[:, 2] > -0.3,
+        "annulus": np.abs(c[:, 2]) < 0.5,
+        "three holes": (c[:, 2] > -0.7) & (np.abs(c[:, 0]) < 0.8),
+    }[name]
+    used = np.unique(F[keep])
+    remap = np.full(len(V), -1)
+    remap[used] = np.arange(len(used))
+    return prepare(V[used], remap[F[keep]])
+
+
+@pytest.mark.parametrize("name", OPEN_MESHES + ["disk", "annulus", "three holes"])
+def test_indices_and_boundary_turns_sum_to_the_euler_characteristic(name):
+    """Poincaré–Hopf with a boundary: the interior indices plus the turns of each boundary
+    loop's tangent relative to the (free, Neumann) field give χ."""
+    p = read_problem(MESHES / name) if "." in name else _punctured_sphere(name)
+    assert p.info.boundary_loops >= 1
+    for n in (1, 2, 4):
+        f = smoothest_field(p, n)
+        assert f.boundary.shape == (p.info.boundary_loops,)
+        assert np.allclose(f.boundary * n, np.rint(f.boundary * n))
+        assert f.index_sum + f.boundary.sum() == pytest.approx(p.info.euler_characteristic)
+    # a vector field on a disk: the boundary's tangent turns once relative to the field when
+    # the field has no singularity inside, and never when it has one of index 1
+    if name == "disk":
+        f = smoothest_field(p, 1)
+        assert f.index_sum + f.boundary[0] == 1 and f.boundary[0] in (0.0, 1.0)
+
+
+def test_dirichlet_field_vanishes_on_the_boundary():
+    """With u = 0 on the boundary the turns there are undefined (NaN), and no face touching the
+    boundary is counted as singular."""
+    p = _punctured_sphere("disk")
+    pd = prepare(p.V, p.F, bc="dirichlet")
+    f = smoothest_field(pd, 1)
+    assert np.isnan(f.boundary).all()
+    on_boundary = np.zeros(len(p.V), dtype=bool)
+    on_boundary[pd.discretization.topo.edges[pd.discretization.topo.boundary].ravel()] = True
+    assert not on_boundary[p.F[f.singular_faces]].any()
+
 
 def test_vectors_are_unit_tangents_turned_by_the_symmetry():
     V, F = sphere(3)

@@ -125,7 +125,17 @@ def run(args) -> int:
     print(
         f"{display_path(args.mesh)}: {info.vertices} vertices, chi {info.euler_characteristic}; "
         f"smoothest {args.n}-direction field (eigenvalue {field.eigenvalue:.6g}): "
-        f"{len(field.singular_faces)} singularities, indices sum to {field.index_sum:g} -> {out}",
+        f"{len(field.singular_faces)} singularities, indices sum to {field.index_sum:g}"
+        f"{_boundary_note(field.boundary)} -> {out}",
         file=sys.stderr,
     )
     return 0
+
+
+def _boundary_note(turns) -> str:
+    """What the boundary adds to the index sum, for the summary line (nothing when closed)."""
+    if len(turns) == 0:
+        return ""
+    if any(t != t for t in turns):  # NaN: the field vanishes on a Dirichlet loop
+        return " (the field vanishes on the boundary)"
+    return f", boundary tangent turns {sum(turns):g} relative to it ({len(turns)} loops)"
