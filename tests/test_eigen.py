@@ -108,11 +108,11 @@ def test_multiplicity_eight_on_square_flat_torus():
     dense = sla.eigh(A.toarray(), B.toarray(), subset_by_index=[0, 29], eigvals_only=True)
     r = eigensolve(A, B, 30, sig, method="block", block=8)
     assert rel(dense, r.eigenvalues) < 1e-8
-    # the default block (4) is as narrow as the discrete multiplicity: auto widens it and
-    # solves again, and finds every copy
+    # the default block (4) is as narrow as the discrete multiplicity: the block widens
+    # during the run, and finds every copy without a second solve
     assert eigen.largest_cluster(dense) >= krylov.DEFAULT_BLOCK
     auto = eigensolve(A, B, 30, sig)
-    assert auto.method == "block" and auto.attempts >= 2
+    assert auto.method == "block" and auto.attempts == 1
     assert rel(dense, auto.eigenvalues) < 1e-8
     assert eigen.largest_cluster(auto.eigenvalues) == eigen.largest_cluster(dense)
 

@@ -43,7 +43,13 @@ from descriptors.linalg.factorization import (
     factorize,
 )
 from descriptors.linalg.hermitian import MostlyReal
-from descriptors.linalg.krylov import DEFAULT_BLOCK, KrylovError, block_krylov_schur
+from descriptors.linalg.krylov import (
+    DEFAULT_BLOCK,
+    KrylovError,
+    basis_size,
+    block_krylov_schur,
+    widest_block,
+)
 from descriptors.linalg.residuals import polish, residuals
 from descriptors.linalg.result import EigenResult, EigenSolverError, Timed, timed_result
 
@@ -115,9 +121,11 @@ def eigensolve(
         ``"auto"``: the block method on a CHOLMOD factor (falling back to ARPACK if it does
         not converge), ARPACK on a SuperLU factor.
     block : int
-        Block size of the block method. ``"auto"`` doubles it and solves again while a cluster
-        of equal eigenvalues (to 1e-8) is as large as the block: a block Krylov space sees at
-        most ``block`` copies of an exactly repeated eigenvalue.
+        Initial block size of the block method. A block Krylov space sees at most as many
+        copies of an exactly repeated eigenvalue as it had random start columns, so the block
+        widens during the run while a cluster of equal Ritz values (to 1e-8) below the k-th
+        eigenvalue fills it (:func:`~descriptors.linalg.krylov.block_krylov_schur`);
+        ``"auto"`` doubles it and solves again only if such a cluster fills the widest block.
     X0 : (n, p) array, optional
         Warm start (e.g. the previous frame's eigenvectors); ARPACK uses the sum of its
         columns as ``v0``.
@@ -251,8 +259,11 @@ def _eigensolve_sparse(
                 lam = shift + 1.0 / theta
                 idx = np.argsort(lam)
                 lam, X = lam[idx], permute_columns(X, idx)
-                # a cluster as wide as the block may hide more copies of the eigenvalue
-                wide = largest_cluster(lam) >= block and k + 6 * block <= n
+                # The block widened during the run while a cluster below the k-th eigenvalue
+                # filled it; one that fills the widest block may still hide copies (copies
+                # of the k-th eigenvalue itself change none of the k)
+                widest = widest_block(k, block, basis_size(n, k, block, ncv))
+                wide = cluster_below_kth(lam) >= widest and k + 6 * block <= n
                 if not wide or method == "block":
                     break
                 log.info("a cluster fills a block of %d: again with %d", block, 2 * block)
@@ -277,6 +288,11 @@ def _exact_pairs(A, B, V, shift) -> tuple[np.ndarray, np.ndarray]:
     H = V.T @ (A @ V)
     lam, U = np.linalg.eigh(0.5 * (H + H.T))
     return 1.0 / (lam - shift), np.ascontiguousarray(V @ U)
+
+
+def cluster_below_kth(lam: np.ndarray, rtol: float = 1e-8) -> int:
+    """:func:`largest_cluster` of the sorted ``lam`` without the cluster of the last value."""
+    return largest_cluster(lam[lam < lam[-1] - rtol * max(abs(lam[-1]), 1e-300)], rtol)
 
 
 def largest_cluster(lam: np.ndarray, rtol: float = 1e-8) -> int:

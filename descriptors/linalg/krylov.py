@@ -24,6 +24,9 @@ Where the dense work goes, and why it is shaped this way (measurements: docs/ben
   of the basis (half the bytes of the second read); the coefficients are found in double.
 - The basis is bounded (thick restart); converged Ritz vectors are locked at a restart, so
   the restart's basis rotation only touches the active part.
+- A cluster of exactly repeated eigenvalues can have no more copies in the basis than the
+  random columns it started from: when the converged Ritz values show a cluster that fills
+  them, random columns join the pending block (no solve from scratch with a wider block).
 - Every product over the n rows of the basis runs in panels of rows sized from the core's
   caches (:mod:`descriptors.linalg.blocks`).
 """
@@ -78,6 +81,23 @@ _CHOLQR_COND = 50.0
 # step on the benchmark meshes. Assuming at most this factor per step, a Rayleigh–Ritz step is
 # skipped while no pair can have converged since the last one (restarts never skip it).
 _RR_DECAY = 100.0
+# Repeated eigenvalues: in exact arithmetic a Krylov space started from ``d`` random columns
+# holds at most ``d`` copies of an eigenvalue, so a cluster of ``c >= d`` equal Ritz values may
+# hide more copies (rounding supplies some, unreliably: blocks of 2 missed a fifth copy on
+# the icosphere). When such a cluster appears, random columns join the pending block until
+# ``d > c`` (the block widens for the rest of the run), instead of solving again from scratch
+# with a wider block. Only a cluster above the k-th Ritz value counts: more copies of the
+# k-th value change none of the k eigenvalues.
+# Ritz values equal to this (relative) are copies of one eigenvalue, as in
+# :func:`descriptors.linalg.eigen.largest_cluster`.
+_CLUSTER_RTOL = 1e-8
+# A Ritz pair counts in a cluster once its residual is below this times θ: its Ritz value is
+# then accurate to about the square of it, well within _CLUSTER_RTOL.
+_CLUSTER_RES = 1e-5
+# After the block widened, the run returns only after this many more block solves, so that a
+# copy the new columns reveal has become a Ritz value of the wanted set (a hidden copy lies
+# above the k-th value, where the new columns' Krylov space converges first).
+_WIDEN_STEPS = 6
 # LAPACK's triangular inverse, without solve_triangular's checks (costly at this size)
 _TRTRI = {"d": sla.lapack.dtrtri, "D": sla.lapack.ztrtri}
 
@@ -211,6 +231,64 @@ def _reuse(buf: np.ndarray, shape: tuple[int, int], dtype) -> np.ndarray:
     return flat.view(np.uint8)[:nbytes].view(dtype).reshape(shape)
 
 
+def basis_size(n: int, k: int, block: int, ncv: int | None = None) -> int:
+    """Largest basis before a thick restart: ``ncv`` (default ``2k + 4 block``), at least
+    ``k + 2 block``, at most ``n``."""
+    if ncv is None:
+        ncv = 2 * k + 4 * block
+    return min(n, max(ncv, k + 2 * block))
+
+
+def widest_block(k: int, block: int, ncv: int) -> int:
+    """How wide the block may grow for clusters (see :data:`_CLUSTER_RTOL`): a restart must
+    still keep the k wanted pairs and leave room for a few blocks, hence a third of what the
+    basis ``ncv`` holds beyond them."""
+    return max(block, (ncv - k) // 3)
+
+
+def _uncovered(theta: np.ndarray, res: np.ndarray, kth: float, seen: int) -> int:
+    """Start directions to add so that every cluster above the k-th value can show all copies.
+
+    ``theta`` are the wanted Ritz values (locked ones with zero residual), ``kth`` the k-th
+    one's magnitude, ``seen`` the random start directions the basis has had so far. Returns
+    ``c + 1 − seen`` for the largest cluster of ``c >= seen`` converged-enough Ritz values
+    (:data:`_CLUSTER_RES`) equal to :data:`_CLUSTER_RTOL` and above ``kth``, else 0.
+    """
+    mag = np.sort(np.abs(theta[res <= _CLUSTER_RES * np.abs(theta)]))[::-1]
+    mag = mag[mag > kth * (1.0 + _CLUSTER_RTOL)]
+    if mag.size < seen:
+        return 0
+    # runs of equal values: boundaries where consecutive values differ by more than rtol
+    cut = np.flatnonzero(mag[:-1] - mag[1:] > _CLUSTER_RTOL * mag[1:])
+    sizes = np.diff(np.concatenate([[0], cut + 1, [mag.size]]))
+    return max(0, int(sizes.max()) + 1 - seen)
+
+
+def _widen(
+    Q: np.ndarray,
+    Q32: np.ndarray,
+    nq: int,
+    extra: int,
+    BQp: np.ndarray,
+    B: sp.spmatrix,
+    rng: np.random.Generator,
+) -> np.ndarray:
+    """Append ``extra`` random columns, B-orthonormal to ``Q[:, :nq]``, to the pending block.
+
+    They have no coupling to the basis (zero rows of ``G``), so the Krylov relation holds as
+    it is; the next solve takes them with the pending block. Returns the widened block's
+    B-image.
+    """
+    Z = _random((Q.shape[0], extra), rng, Q.dtype)
+    for _ in range(2):
+        Z -= Q[:, :nq] @ inner(Q[:, :nq], B @ Z)
+    Zn, BZ, _ = _chol_qr(Z, B @ Z, B, Q[:, :nq], rng, out=Q[:, nq : nq + extra])
+    Q32[:, nq : nq + extra] = Zn
+    BW = np.hstack([BQp, BZ])
+    # the orders _chol_qr gives: F for a real block (CHOLMOD's), C for a complex one
+    return np.asfortranarray(BW) if np.isrealobj(BW) else BW
+
+
 def _random(shape: tuple[int, int], rng: np.random.Generator, dtype) -> np.ndarray:
     """Standard normal real, or complex with independent real and imaginary parts."""
     Z = rng.standard_normal(shape)
@@ -242,7 +320,9 @@ def block_krylov_schur(
     k : int
         Eigenpairs wanted.
     block : int
-        Right-hand sides per solve.
+        Right-hand sides per solve at the start. The block widens, up to
+        :func:`widest_block`, while a cluster of equal Ritz values above the k-th fills the
+        random start directions it has had (see :data:`_CLUSTER_RTOL`).
     ncv : int, optional
         Largest basis size before a thick restart (default ``2k + 4 block``).
     tol : float
@@ -285,9 +365,7 @@ def block_krylov_schur(
         # block of the usual width.
         m = max(1, b // 2)
         start[:, :m] = X0 @ rng.standard_normal((X0.shape[1], m))
-    if ncv is None:
-        ncv = 2 * k + 4 * b
-    ncv = min(n, max(ncv, k + 2 * b))
+    ncv = basis_size(n, k, b, ncv)
     if maxiter is None:
         maxiter = max(100, 40 * k // b)
     cap = ncv + b  # the basis grows to at most ncv + b columns before a restart
@@ -317,6 +395,8 @@ def block_krylov_schur(
     worst, since = 0.0, 0  # the last Rayleigh–Ritz's worst residual / tolerance, steps since
     partial_ok, was_partial = True, False
     ndone, nq, steps = nl, nl + b, 0
+    seen, widened = b, -_WIDEN_STEPS  # random start directions so far; step of the last widening
+    widest = widest_block(k, b, ncv)
     while True:
         bs = nq - ndone
         W = solve(BQp)
@@ -384,7 +464,22 @@ def block_krylov_schur(
         ok = res <= tol * np.abs(theta[:ka])
         nconv = ka if ok.all() else int(np.argmin(ok))
         worst, since = float(np.max(res / np.maximum(tol * np.abs(theta[:ka]), 1e-300))), 0
-        if nconv >= ka:
+        extra = _uncovered(
+            np.concatenate([np.diag(G)[:nl].real, theta[:ka]]),
+            np.concatenate([np.zeros(nl), res]),
+            abs(theta[ka - 1]),
+            seen,
+        )
+        # at most what the basis has room for before the next restart
+        extra = min(extra, widest - bs, (cap - nq - bs) // 2)
+        if extra > 0:
+            BQp = _widen(Q, Q32, nq, extra, BQp, B, rng)
+            log.debug(
+                "a cluster fills %d start directions: the block widens to %d", seen, bs + extra
+            )
+            seen, widened, nq = seen + extra, steps, nq + extra
+            continue
+        if nconv >= ka and steps >= widened + _WIDEN_STEPS:
             # C-ordered: the products with A and B that follow read rows of X
             X = _reuse(Q32, (n, k), dtype)
             X[:, :nl] = Q[:, :nl]
@@ -402,6 +497,10 @@ def block_krylov_schur(
             # vectors and the pending block.
             keep = min(ndone - nl - bs, max(ka + bs, (ncv + k) // 2 - nl))
             keep = max(keep, nconv)
+            # All wanted pairs converged only while the run waits after a widening
+            # (_WIDEN_STEPS): the k-th stays active, for a copy the new columns reveal to
+            # displace it.
+            nconv = min(nconv, max(ka - 1, 0))
             _rotate(Q, Q32, nl, ndone, Y[:, :keep])
             Gb = G[ndone:nq, nl:ndone] @ Y[:, :keep]
             lockedG = np.diag(G)[:nl].copy()  # real: Ritz values
