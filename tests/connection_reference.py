@@ -1,5 +1,5 @@
-"""References for the connection tests: closed-form spectra, geometry-central's connection
-Laplacian (potpourri3d), and a Möbius band."""
+"""References for the connection tests: geometry-central's connection Laplacian (potpourri3d), a
+Möbius band, the error measure, and the closed-form spectra under the names the tests use."""
 
 from __future__ import annotations
 
@@ -8,23 +8,10 @@ import pytest
 import scipy.sparse as sp
 
 from descriptors.linalg.eigen import eigensolve
-
-
-def sphere_eigenvalues(d: int, k: int) -> np.ndarray:
-    """``l(l+1) − (d/2)²`` for ``l = |d|/2, |d|/2 + 1, …``, each ``2l + 1`` times."""
-    out: list[float] = []
-    l2 = abs(d)  # 2l
-    while len(out) < k:
-        lam = (l2 / 2) * (l2 / 2 + 1) - (d / 2) ** 2
-        out += [lam] * (l2 + 1)
-        l2 += 2
-    return np.array(out[:k])
-
-
-def landau_levels(D: int, area: float, k: int) -> np.ndarray:
-    """``(2j + 1) 2π|D| / area``, each ``|D|`` times."""
-    j = np.repeat(np.arange(k), abs(D))[:k]
-    return (2 * j + 1) * 2 * np.pi * abs(D) / area
+from descriptors.surfaces.connection_references import landau_levels  # noqa: F401
+from descriptors.surfaces.connection_references import (
+    sphere_bundle_eigenvalues as sphere_eigenvalues,  # noqa: F401
+)
 
 
 def rel_err(lam: np.ndarray, ref: np.ndarray) -> float:

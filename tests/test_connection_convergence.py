@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import scipy.linalg as sla
 
 from descriptors.bundles.connection_spectrum import connection_spectrum
 from descriptors.bundles.holonomy import problem_structure
 from descriptors.bundles.problem import prepare
 from descriptors.discretization.generator_phases import loop_exponents
+from descriptors.surfaces.connection_references import revolution_connection_eigenvalues
 from descriptors.surfaces.flat_orientable import flat_torus
 from descriptors.surfaces.sphere import sphere
 from descriptors.surfaces.torus_of_revolution import torus_loops, torus_of_revolution
@@ -62,40 +62,10 @@ def test_flat_torus_landau_orders(order, sizes, expected):
     assert np.all(np.abs(obs - expected) < 0.1 * expected + 0.2), (errors, obs)
 
 
-def revolution_eigenvalues(
-    R: float, r: float, N: int, k: int, modes: int = 48, h: tuple[float, float] = (0.0, 0.0)
-) -> np.ndarray:
-    """``TM^{⊗N}`` (times a flat bundle) of the torus of revolution by separation of variables.
-
-    With the arc length ``s`` of the profile circle, ``ρ(s) = R + r cos(s/r)`` and the frame
-    ``(∂s, ∂φ/ρ)``, a section ``g(s) e^{imφ}`` has energy ``∫ (|g′|² + ((m + Nρ′)/ρ)² |g|²) ρ``,
-    so ``−(ρ g′)′ + ρ ((m + Nρ′)/ρ)² g = λ ρ g``; it is solved with a Fourier basis of
-    ``2 modes + 1`` terms (spectral accuracy) for every ``m`` that can contribute. A flat factor
-    of holonomy ``e^{2πi h1}`` along the parallel and ``e^{2πi h2}`` along the meridian shifts
-    ``m ∈ Z + h1`` and the Fourier exponents to ``Z + h2``.
-    """
-    Ls = 2 * np.pi * r
-    s = np.arange(8 * modes) * Ls / (8 * modes)
-    w = np.full(len(s), Ls / len(s))  # the trapezoid rule is exact for these trigonometric terms
-    rho = R + r * np.cos(s / r)
-    drho = -np.sin(s / r)
-    n = np.arange(-modes, modes + 1) + h[1]
-    E = np.exp(2j * np.pi * np.outer(s, n) / Ls)
-    dE = E * (2j * np.pi * n / Ls)
-    B = (E.conj().T * (w * rho)) @ E
-    K0 = (dE.conj().T * (w * rho)) @ dE
-    out = []
-    for m in range(-k - 4 * abs(N) - 2, k + 4 * abs(N) + 3):
-        V = ((m + h[0] + N * drho) / rho) ** 2
-        A = K0 + (E.conj().T * (w * rho * V)) @ E
-        out.append(sla.eigh(A, B, eigvals_only=True, subset_by_index=[0, k - 1]))
-    return np.sort(np.concatenate(out))[:k]
-
-
 @pytest.mark.parametrize("N", [1, 2, 4])
 def test_torus_of_revolution_against_separation_of_variables(N):
     R, r = 1.0, 0.4
-    ref = revolution_eigenvalues(R, r, N, 20)
+    ref = revolution_connection_eigenvalues(R, r, N, 20)
     errors = []
     for nu in (40, 80):
         V, F = torus_of_revolution(R, r, nu, int(nu * r / R))
@@ -113,7 +83,7 @@ def test_tangent_bundle_with_flat_holonomy_on_the_torus_of_revolution():
     holonomy does not matter, and ½ along the parallel has none.
     """
     R, r, h = 1.0, 0.4, np.array([0.5, 0.3])
-    ref = revolution_eigenvalues(R, r, 1, 16, h=(h[0], h[1]))
+    ref = revolution_connection_eigenvalues(R, r, 1, 16, h=(h[0], h[1]))
     errors = []
     for nu in (40, 80):
         nv = int(nu * r / R)
