@@ -129,7 +129,7 @@ def plot_sweep(doc: dict, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     kinds = list(doc["exponents"])
-    fig, axes = plt.subplots(1, len(kinds), figsize=(5.2 * len(kinds), 4.4), squeeze=False)
+    fig, axes = plt.subplots(1, len(kinds), figsize=(5.2 * len(kinds), 5.4), squeeze=False)
     for ax, kind in zip(axes[0], kinds, strict=True):
         rs = sorted(
             (r for r in doc["rows"] if r["kind"] == kind and "error" not in r),
@@ -149,7 +149,8 @@ def plot_sweep(doc: dict, path: Path) -> None:
         ax.set_xlabel("vertices")
         ax.set_ylabel("seconds")
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7, loc="upper left")
+        # below the axes: every line stays visible
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3)
     fig.suptitle(f"Cost of each phase against mesh size (trivial P1, k = {doc['k']})")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
