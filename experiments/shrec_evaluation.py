@@ -51,7 +51,11 @@ def candidates(shapes: pd.DataFrame, spectra: pd.DataFrame, base: list, kgrid: l
 
 
 def evaluate(
-    meta: pd.DataFrame, cands: dict, seed: int = 0, rules: tuple[str, ...] = RULES
+    meta: pd.DataFrame,
+    cands: dict,
+    seed: int = 0,
+    rules: tuple[str, ...] = RULES,
+    descriptors: tuple[str, ...] = DESCRIPTORS,
 ) -> tuple[pd.DataFrame, dict]:
     """Cross-validated per-query measures of every descriptor under every rule.
 
@@ -61,7 +65,9 @@ def evaluate(
         One row per indexed shape (in the order of the candidates): ``label, beta,
         base_beta, transformation, strength, id``.
     cands : dict
-        :func:`candidates`.
+        :func:`candidates` (or any ``descriptor -> {(k, metric): list of arrays}``).
+    descriptors : tuple of str
+        The keys of ``cands`` to evaluate (default :data:`DESCRIPTORS`).
 
     Returns
     -------
@@ -77,7 +83,7 @@ def evaluate(
     frames, selected = [], {}
     for rule in rules:
         selected[rule] = {}
-        for d in DESCRIPTORS:
+        for d in descriptors:
             res = cross_validated(cands[d], beta, labels, seed=seed, queries=queries, rule=rule)
             pq = res["per_query"].copy()
             info = meta.iloc[pq["query"].to_numpy()].reset_index(drop=True)
@@ -109,11 +115,16 @@ def _groups(pq: pd.DataFrame) -> list[tuple[str, pd.Series]]:
     return out
 
 
-def summarize(per_query: pd.DataFrame, seed: int = 0) -> tuple[list[dict], list[dict]]:
-    """Table rows (mean and 95 % bootstrap interval) and paired differences."""
+def summarize(
+    per_query: pd.DataFrame,
+    seed: int = 0,
+    descriptors: tuple[str, ...] = DESCRIPTORS,
+    differences: tuple[tuple[str, str], ...] = DIFFERENCES,
+) -> tuple[list[dict], list[dict]]:
+    """Table rows (mean and 95 % bootstrap interval) and paired differences ``a − b``."""
     table, diffs = [], []
     for rule, pr in per_query.groupby("rule", sort=False):
-        ref = pr[pr["descriptor"] == DESCRIPTORS[0]].reset_index(drop=True)
+        ref = pr[pr["descriptor"] == descriptors[0]].reset_index(drop=True)
         by_d = {
             d: g.reset_index(drop=True).set_index("query").loc[ref["query"]].reset_index()
             for d, g in pr.groupby("descriptor", sort=False)
@@ -122,13 +133,13 @@ def summarize(per_query: pd.DataFrame, seed: int = 0) -> tuple[list[dict], list[
             idx = np.flatnonzero(mask.to_numpy())
             if len(idx) == 0:
                 continue
-            for d in DESCRIPTORS:
+            for d in descriptors:
                 row = {"rule": rule, "queries": name, "descriptor": d, "n": int(len(idx))}
                 for m in MEASURES:
                     mean, lo, hi = bootstrap_ci(by_d[d][m].to_numpy()[idx], seed=seed)
                     row.update({m: mean, f"{m}_lo": lo, f"{m}_hi": hi})
                 table.append(row)
-            for a, b in DIFFERENCES:
+            for a, b in differences:
                 row = {"rule": rule, "queries": name, "difference": f"{a}-{b}", "n": len(idx)}
                 for m in MEASURES:
                     da = by_d[a][m].to_numpy()[idx] - by_d[b][m].to_numpy()[idx]

@@ -18,6 +18,10 @@ that ranked it (full descriptor or trivial block). With ``group_by_beta=False`` 
 the trivial descriptor, whose length does not depend on β) there is a single group: classic
 Shape-DNA compares shapes of every topology, and the ``beta`` column shows what was mixed.
 
+The connection descriptor (:mod:`descriptors.signatures.connection_dna`) is grouped by β too:
+its degree blocks exist on β = 0 only, and across β groups the common prefix is the trivial
+block followed by the tangent block, which every orientable surface has.
+
 Surfaces and solids
 -------------------
 A solid's eigenvalues are those of a three-dimensional Laplacian, normalized by its volume: no
@@ -50,6 +54,7 @@ from sklearn.neighbors import NearestNeighbors
 
 from descriptors.mesh.solid_readers import is_solid_path
 from descriptors.mesh.weld import weld_tolerance
+from descriptors.signatures.connection_dna import TANGENT
 from descriptors.signatures.shape_dna import METRICS, transform
 
 from .shape_compute import compute_shape
@@ -65,7 +70,10 @@ DESCRIPTOR_COLUMNS = {
     "multi": "descriptor",
     "pooled": "descriptor",
     "ranked": "descriptor_ranked",
+    "connection": "descriptor",
 }
+# the index descriptor each searchable descriptor needs (trivial: any index holds it)
+NEEDS_INDEX = {"multi": "multi", "pooled": "multi", "ranked": "multi", "connection": "connection"}
 
 
 class QueryError(ValueError):
@@ -308,14 +316,16 @@ class ShapeIndex:
         Parameters
         ----------
         folder : path-like
-        descriptor : {"trivial", "multi", "ranked"}, optional
+        descriptor : {"trivial", "multi", "ranked", "connection"}, optional
             Which stored descriptor to search (default: the index's own; ``multi``/``ranked``
-            need an index built with ``descriptor="multi"``).
+            need an index built with ``descriptor="multi"``, ``connection`` one built with
+            ``descriptor="connection"``).
         metric : {"log", "euclidean"}
             Default :data:`DEFAULT_METRIC` (``"log"``), the distance the retrieval study
             selects.
         group_by_beta : bool, optional
-            Default: True for multi-bundle descriptors, False for the trivial one.
+            Default: True for multi-bundle and connection descriptors, False for the trivial
+            one.
         """
         store = IndexStore(folder)
         params = store.params()
@@ -324,10 +334,14 @@ class ShapeIndex:
             raise QueryError(
                 f"unknown descriptor {descriptor!r}; choose from {', '.join(DESCRIPTOR_COLUMNS)}"
             )
-        if descriptor != "trivial" and params.descriptor != "multi":
+        need = NEEDS_INDEX.get(descriptor)
+        if need is not None and params.descriptor != need:
+            have = f"--descriptor {params.descriptor}"
+            if params.descriptor == "trivial":
+                have = "the trivial descriptor only"
             raise QueryError(
-                f"{folder} was indexed with the trivial descriptor only; "
-                f"{descriptor!r} needs an index built with --descriptor multi"
+                f"{folder} was indexed with {have}; "
+                f"{descriptor!r} needs an index built with --descriptor {need}"
             )
         shapes = store.read_table("shapes")
         if shapes.empty:
@@ -342,7 +356,9 @@ class ShapeIndex:
             group_by_beta = descriptor != "trivial"
         kind = shapes["kind"].astype(object).where(shapes["kind"].notna(), DEFAULT_KIND)
         shapes = shapes.assign(kind=kind)
-        self = cls(metric=metric, group_by_beta=group_by_beta, common_length=params.k)
+        # the trivial block, and for the connection descriptor the tangent block after it
+        common = params.k * (1 + len(TANGENT)) if descriptor == "connection" else params.k
+        self = cls(metric=metric, group_by_beta=group_by_beta, common_length=common)
         self.fit(list(col), beta=shapes["beta"].to_numpy(), kind=kind.to_numpy(object))
         self.shapes_ = shapes[["id", "path", "label", "beta", "kind"]].reset_index(drop=True)
         self.params_ = params

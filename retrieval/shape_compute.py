@@ -5,7 +5,8 @@ tetrahedral mesh, :data:`descriptors.mesh.solid_readers.SOLID_FORMATS`; or a clo
 filled with tetrahedra when the parameters say ``tetrahedralize``), solves the bundles the
 descriptor needs and returns the row; it never raises (a failure comes back as a record).
 :func:`surface_shape` and :func:`solid_shape` are its two branches; the descriptors of both are
-made by :func:`bundle_descriptors` from a prepared problem and its solver.
+made by :func:`bundle_descriptors` from a prepared problem and its solver, the connection
+descriptor of a surface (``descriptor="connection"``) by :func:`connection_columns`.
 """
 
 from __future__ import annotations
@@ -16,14 +17,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from descriptors.bundles.problem import prepare
+from descriptors.bundles.problem import BundleProblem, prepare
 from descriptors.bundles.solid_problem import prepare_solid
 from descriptors.bundles.solid_solve import solve_solid_bundles
-from descriptors.bundles.solve import Spectra, solve_bundles
+from descriptors.bundles.solve import solve_bundles
 from descriptors.mesh.readers import read_mesh
 from descriptors.mesh.solid_readers import is_solid_path, read_solid
 from descriptors.mesh.tetrahedralize import tetrahedralize
 from descriptors.mesh.weld import weld_vertices
+from descriptors.signatures.connection_dna import connection_dna, connection_spectra
 from descriptors.signatures.lowest_bundles import lowest_bundles, lowest_descriptor
 from descriptors.signatures.shape_dna import required_k, shape_dna
 
@@ -32,9 +34,13 @@ from .store import IndexParams
 
 @dataclass(frozen=True)
 class ShapeResult:
-    """One shape's spectra and the columns of its row that do not depend on its kind."""
+    """One shape's raw spectra and the columns of its row that do not depend on its kind.
 
-    spectra: Spectra
+    ``eigenvalues`` maps the ``chi`` of the spectra table to the raw eigenvalues: a χ string
+    per real bundle, and ``T<N>`` / ``L<D>`` for the blocks of the connection descriptor.
+    """
+
+    eigenvalues: dict[str, np.ndarray]
     columns: dict
     notes: tuple[str, ...]
 
@@ -112,13 +118,54 @@ def bundle_descriptors(
         "descriptor_trivial": trivial,
         "descriptor_ranked": ranked,
     }
-    return ShapeResult(spectra, columns, tuple(notes))
+    eigenvalues = {b.chi: np.asarray(b.eigenvalues) for b in spectra.bundles}
+    return ShapeResult(eigenvalues, columns, tuple(notes))
+
+
+def connection_columns(problem: BundleProblem, p: IndexParams) -> ShapeResult:
+    """The connection descriptor of a prepared surface (trivial, TM and, where β = 0, L_1, L_2).
+
+    The blocks are those of :func:`descriptors.signatures.connection_dna.connection_spectra`
+    with its defaults and ``flat="canonical"``, solved one after another in this process; on
+    β ≥ 1 the note says that the degree blocks were left out.
+
+    Raises
+    ------
+    BundleDegreeError
+        A non-orientable surface (it carries no complex line bundle of nonzero degree).
+    """
+    spectra = connection_spectra(problem, p.k)
+    main = connection_dna(spectra, p.k, p.normalization, p.reweight)
+    trivial = main.values[: p.k]
+    notes = []
+    if spectra.omitted:
+        degrees = ", ".join(f"L{d}" for d in spectra.omitted)
+        notes.append(
+            f"beta {spectra.beta} >= 1: {degrees} left out (connections of one curvature differ "
+            "by a flat part, none canonical); descriptor = trivial + tangent blocks"
+        )
+    columns = {
+        "beta": int(spectra.beta),
+        "bundles": 1 + len(spectra.blocks),
+        "form": main.params.form,
+        "descriptor": main.values,
+        "descriptor_trivial": trivial,
+        "descriptor_ranked": None,
+    }
+    eigenvalues = {"0" * spectra.beta: spectra.trivial}
+    eigenvalues.update({b.label: b.eigenvalues for b in spectra.blocks})
+    return ShapeResult(eigenvalues, columns, tuple(notes))
 
 
 def solid_shape(
     V: np.ndarray, T: np.ndarray, p: IndexParams, workers: int | None, notes: tuple = ()
-) -> tuple[dict, Spectra]:
-    """The row and spectra of a solid given by its vertices and tetrahedra."""
+) -> tuple[dict, dict[str, np.ndarray]]:
+    """The row and raw spectra of a solid given by its vertices and tetrahedra."""
+    if p.descriptor == "connection":
+        raise ValueError(
+            "the connection descriptor is defined on surfaces (complex line bundles of a "
+            "surface); a solid cannot be indexed with it (use --descriptor trivial or multi)"
+        )
     problem = prepare_solid(
         V,
         T,
@@ -144,11 +191,14 @@ def solid_shape(
         "boundary_components": int(info.boundary_components),
         "note": "; ".join((*notes, *res.notes)) or None,
     }
-    return row, res.spectra
+    return row, res.eigenvalues
 
 
-def surface_shape(path: str, p: IndexParams, workers: int | None) -> tuple[dict, Spectra]:
-    """The row and spectra of a surface file, or of the solid it bounds (``tetrahedralize``)."""
+def surface_shape(
+    path: str, p: IndexParams, workers: int | None
+) -> tuple[dict, dict[str, np.ndarray]]:
+    """The row and raw spectra of a surface file, or of the solid it bounds
+    (``tetrahedralize``)."""
     V, F = read_mesh(path)
     notes = []
     if p.weld is not None:
@@ -178,7 +228,10 @@ def surface_shape(path: str, p: IndexParams, workers: int | None) -> tuple[dict,
         notes.append(
             f"not tetrahedralized: {info.boundary_loops} boundary loops, indexed as a surface"
         )
-    res = bundle_descriptors(problem, p, solve_bundles, workers, search_lowest=True)
+    if p.descriptor == "connection":
+        res = connection_columns(problem, p)
+    else:
+        res = bundle_descriptors(problem, p, solve_bundles, workers, search_lowest=True)
     row = {
         **res.columns,
         "kind": "surface",
@@ -192,7 +245,7 @@ def surface_shape(path: str, p: IndexParams, workers: int | None) -> tuple[dict,
         "boundary_components": None,
         "note": "; ".join((*notes, *res.notes)) or None,
     }
-    return row, res.spectra
+    return row, res.eigenvalues
 
 
 def compute_shape(key: str, path: str, params: dict) -> dict:
@@ -212,7 +265,8 @@ def compute_shape(key: str, path: str, params: dict) -> dict:
     Returns
     -------
     dict
-        ``{"key", "ok": True, "row": {...shape columns...}, "spectra": {chi: (k+1,) array}}`` or
+        ``{"key", "ok": True, "row": {...shape columns...}, "spectra": {chi: array}}`` (χ
+        strings; ``T<N>``, ``L<D>`` for connection blocks) or
         ``{"key", "ok": False, "error": "Type: message"}``.
     """
     from threadpoolctl import threadpool_limits
@@ -233,7 +287,7 @@ def compute_shape(key: str, path: str, params: dict) -> dict:
             "key": key,
             "ok": True,
             "row": row,
-            "spectra": {b.chi: np.asarray(b.eigenvalues) for b in spectra.bundles},
+            "spectra": spectra,
         }
     except Exception as exc:  # one bad mesh must not stop the run: it becomes a failure record
         return {"key": key, "ok": False, "error": _one_line(exc)}

@@ -10,6 +10,8 @@ An index folder holds
     of these three columns nor ``kind``: it is read as surfaces (:data:`ADDED_COLUMNS`).
 ``spectra.parquet``
     The raw eigenvalues in long form: ``shape`` (id), ``chi``, ``i`` (0-based), ``eigenvalue``.
+    ``chi`` is the bundle's χ string; in an index of the connection descriptor the connection
+    blocks are ``T<N>`` (the N-th power of the tangent bundle) and ``L<D>`` (degree D).
 ``failures.parquet``
     Shapes that could not be indexed: ``id``, ``path``, ``sha256``, ``error``.
 ``manifest.json``
@@ -53,7 +55,7 @@ from descriptors.signatures.shape_dna import NORMALIZATIONS
 from descriptors.topology.generators import GENERATOR_METHODS
 
 SCHEMA_VERSION = 1
-DESCRIPTORS = ("trivial", "multi")
+DESCRIPTORS = ("trivial", "multi", "connection")
 
 SHAPES_SCHEMA = pa.schema(
     [
@@ -69,7 +71,8 @@ SHAPES_SCHEMA = pa.schema(
         ("faces", pa.int64()),
         ("bundles", pa.int32()),  # bundles whose full spectra were computed
         # form of `descriptor`: "pooled"; past the β cap "lowest-M" (the M nontrivial bundles of
-        # lowest λ₀, pooled) or, with lowest = 0, "trivial" (see note)
+        # lowest λ₀, pooled) or, with lowest = 0, "trivial" (see note); connection index:
+        # "connection-t1-d1,2" (see descriptors.signatures.connection_dna.connection_form)
         ("form", pa.string()),
         ("note", pa.string()),
         ("descriptor", pa.list_(pa.float64())),
@@ -110,10 +113,14 @@ class IndexParams:
 
     Attributes
     ----------
-    descriptor : {"trivial", "multi"}
+    descriptor : {"trivial", "multi", "connection"}
         ``trivial``: classic Shape-DNA, only the trivial bundle is solved. ``multi``: all 2^β
         bundles are solved and the main descriptor is the basis-invariant ``pooled`` form (the
-        ``ranked`` form is stored too).
+        ``ranked`` form is stored too). ``connection``: the trivial bundle, the tangent bundle
+        TM and, on β = 0, the bundles L_1, L_2 of degrees 1 and 2
+        (:func:`descriptors.signatures.connection_dna.connection_descriptor`, its defaults);
+        orientable surfaces only (a non-orientable surface or a solid becomes a failure
+        record); ``max_beta`` and ``lowest`` do not apply.
     k : int
         Descriptor values per bundle (``k + 1`` eigenpairs are computed per bundle).
     order : int
@@ -173,6 +180,11 @@ class IndexParams:
         if self.descriptor not in DESCRIPTORS:
             raise ValueError(
                 f"unknown descriptor {self.descriptor!r}; choose from {', '.join(DESCRIPTORS)}"
+            )
+        if self.descriptor == "connection" and self.tetrahedralize is not None:
+            raise ValueError(
+                "the connection descriptor is defined on surfaces: it cannot be combined with "
+                "tetrahedralize"
             )
         if self.k < 1:
             raise ValueError(f"k must be positive, got {self.k}")

@@ -192,5 +192,6 @@ def test_decimal_columns_match_python_floats():
     want = np.array([[float(t) for t in r[:3]] for r in texts])
     assert got is not None and np.array_equal(got.view(np.uint64), want.view(np.uint64))
     # what it does not judge goes back to the token-by-token path, which has the error
-    for bad in (b"1 2 nan", b"1 2 0x1p3", b"1 2 1_0", b"1 2 3.4.5", b"1 2 -", b"1 2 e5", b"1 2 3 4"):
+    bad_blocks = (b"1 2 nan", b"1 2 0x1p3", b"1 2 1_0", b"1 2 3.4.5", b"1 2 -", b"1 2 e5")
+    for bad in (*bad_blocks, b"1 2 3 4"):
         assert decimal_columns(bad, 1, 3, [0, 1, 2]) is None, bad

@@ -67,7 +67,7 @@ def add_descriptor_options(p, verb: str) -> None:
     """``--descriptor`` and ``--metric`` of an index's stored descriptors."""
     p.add_argument(
         "--descriptor",
-        choices=("trivial", "multi", "ranked"),
+        choices=("trivial", "multi", "ranked", "connection"),
         default=None,
         help=f"stored descriptor to {verb} (default: the index's own)",
     )

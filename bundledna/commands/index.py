@@ -34,9 +34,12 @@ def register(sub) -> None:
     add_order_option(p)
     p.add_argument(
         "--descriptor",
-        choices=("trivial", "multi"),
+        choices=("trivial", "multi", "connection"),
         default="trivial",
-        help="trivial: classic Shape-DNA; multi: all 2^beta bundles, pooled (default trivial)",
+        help="trivial: classic Shape-DNA; multi: all 2^beta bundles, pooled; connection: "
+        "the trivial bundle, the tangent bundle TM and, where beta = 0, the bundles L1, L2 of "
+        "degrees 1 and 2 (4k values on beta 0, 2k otherwise; orientable surfaces only, others "
+        "are recorded as failures) (default trivial)",
     )
     p.add_argument(
         "--normalization",

@@ -15,7 +15,8 @@ def register(sub) -> None:
         help="rank the shapes of an index by similarity to a mesh",
         description="Compute the descriptor of MESH with the index's own parameters and print "
         "its nearest neighbours. Shapes with the query's beta rank first; shapes of another "
-        "beta follow, ranked by their trivial (classic Shape-DNA) block. A solid (tetrahedral "
+        "beta follow, ranked by their trivial (classic Shape-DNA) block (in an index of the "
+        "connection descriptor: the trivial and tangent blocks). A solid (tetrahedral "
         "mesh) is compared with the index's solids only, a surface with its surfaces.",
     )
     p.add_argument("index", metavar="INDEX", help="index folder (bundledna index --out)")
