@@ -13,6 +13,8 @@ LaPy and bundledna alternate. Cases:
 - one flat U(1) spectrum against one real bundle on a 20k torus (solve time only; the
   generators' oriented crossings, per mesh like the real bundles' transition sets, are counted
   with prepare), and the tangent bundle TM (``tangent=1``) against the same real bundle;
+- what ``index`` pays per shape at 10k vertices: the kitten read, prepared and solved five
+  times in one process by each tool (start-up and imports paid once);
 - P2 and P3 (trivial, k = 50) on a 22k-vertex genus-2 mesh, default solver vs ARPACK path.
 
 Phases: read (parsing the file), prepare (validation, topology, generators, FE space),
@@ -71,6 +73,7 @@ def target_meshes(out: Path) -> dict:
     meshes["genus2 22k"] = write_off(out / "eight_x1.off", V1, F1)
     meshes["genus2 6k"] = write_off(out / "eight.off", V, F)
     meshes["torus 20k"] = write_off(out / "torus_20k.off", *torus_of_revolution(1.0, 0.4, 224, 90))
+    meshes["kitten 10k"] = str(MESHES / "kitten.off")
     return {k: str(v) for k, v in meshes.items()}
 
 
@@ -194,6 +197,23 @@ def run_targets(out: Path, reps: int) -> dict:
         }
         case["spectrum_ratio_tm_vs_real"] = float(in_process["TM"] / in_process["real χ=10"])
     doc["cases"]["torus 20k TM vs real"] = case
+
+    # 3c. what index pays per shape at the size of most collections: a 10k mesh read, prepared
+    # and solved again and again in one process (imports and start-up paid once)
+    base = {"tool": "per_shape", "mesh": meshes["kitten 10k"], "k": K, "reps": 5}
+    tasks = {side: {**base, "side": side} for side in ("lapy", "bundledna")}
+    rows = _alternate(tasks, reps)
+    per = {
+        side: [t for x in r if "error" not in x for t in x["per_shape"]] for side, r in rows.items()
+    }
+    case = {}
+    for side, ts in per.items():
+        if ts:
+            case[f"{side}_min_s"], case[f"{side}_median_s"] = min(ts), float(np.median(ts))
+    if per["lapy"] and per["bundledna"]:
+        case["ratio_min"] = min(per["bundledna"]) / min(per["lapy"])
+        case["ratio_median"] = case["bundledna_median_s"] / case["lapy_median_s"]
+    doc["cases"]["kitten 10k per shape, one process"] = case
 
     # 4. higher orders: default solver against the ARPACK path
     for order, mesh in ((2, "genus2 22k"), (3, "genus2 22k")):

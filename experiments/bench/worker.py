@@ -273,6 +273,42 @@ def run_bundledna_solid(task) -> dict:
     }
 
 
+def run_per_shape(task) -> dict:
+    """One shape after another in one process, as ``index`` pays per shape: read, prepare and
+    solve the trivial bundle (bundledna, ``side="bundledna"``) or read and solve with LaPy
+    (``side="lapy"``), ``task["reps"]`` times after one warm-up; the seconds of each."""
+    import numpy as np
+
+    if task["side"] == "lapy":
+        from lapy import Solver, TriaMesh
+
+        def once():
+            mesh = TriaMesh.read_off(task["mesh"])
+            evals, _ = Solver(mesh, lump=False, use_cholmod=True).eigs(k=task["k"])
+            return np.sort(evals)
+
+    else:
+        from descriptors.bundles.problem import load_mesh, prepare
+        from descriptors.bundles.solve import solve_bundles
+        from descriptors.linalg.runtime import configure_process
+
+        configure_process()
+
+        def once():
+            V, F = load_mesh(task["mesh"])
+            s = solve_bundles(prepare(V, F), task["k"], "trivial", workers=1,
+                              keep_eigenvectors=False)  # fmt: skip
+            return s.bundles[0].eigenvalues
+
+    once()
+    seconds = []
+    for _ in range(task.get("reps", 5)):
+        t = time.perf_counter()
+        lam = once()
+        seconds.append(time.perf_counter() - t)
+    return {"eigenvalues": [np.asarray(lam).tolist()], "per_shape": seconds}
+
+
 def _vm_hwm_mib(pid: int | str = "self") -> float | None:
     """Peak RSS (VmHWM) of a process (default this one) in MiB; None when it cannot be read.
 
@@ -359,6 +395,7 @@ def main() -> int:
         "assembly": run_assembly,
         "lapy_solid": run_lapy_solid,
         "bundledna_solid": run_bundledna_solid,
+        "per_shape": run_per_shape,
     }[task["tool"]]
     out = fn(task)
     out["t_in_process"] = time.perf_counter() - T_START
