@@ -16,10 +16,10 @@ or when CHOLMOD refuses the matrix). Two Krylov methods iterate on the factoriza
 
 Small problems go to LAPACK's dense generalized solver.
 
-Complex Hermitian problems (flat U(1) bundles) take the same paths: the factorization is of
-the real symmetric embedding of ``C = A − σB`` (:mod:`descriptors.linalg.hermitian`), while
-the Krylov method works on n complex unknowns and finds each eigenvalue once per complex
-multiplicity.
+Complex Hermitian problems (flat U(1) bundles, connections with curvature) take the same
+paths: CHOLMOD factorizes ``C = A − σB`` itself, a backend without complex support its real
+symmetric embedding (:mod:`descriptors.linalg.factorization`), and the Krylov method works on
+n complex unknowns and finds each eigenvalue once per complex multiplicity.
 """
 
 from __future__ import annotations
