@@ -22,15 +22,38 @@ from bundledna.cli import main
 from descriptors.bundles.problem import prepare
 from descriptors.mesh.readers import read_mesh
 from descriptors.signatures.connection_dna import connection_descriptor
+from descriptors.surfaces.perturbations import bend, rigid_motion, scale
 from descriptors.surfaces.solids import solid_torus
 from descriptors.surfaces.sphere import sphere
 from descriptors.surfaces.torus_of_revolution import torus_of_revolution
-from experiments import genus0_dataset
 from retrieval.search import QueryError, ShapeIndex
 from tests.connection_reference import moebius_band, rel_err, sphere_eigenvalues
 
 K = 6
-CLASSES = ("ellipsoid", "peanut", "bump")
+
+
+def _peanut(P: np.ndarray) -> np.ndarray:
+    waist = 1 - 0.25 * np.exp(-((P[:, 0] / 0.3) ** 2))
+    return P * np.column_stack([np.ones(len(P)), waist, waist]) * np.array([1.3, 0.8, 0.8])
+
+
+def _bump(P: np.ndarray) -> np.ndarray:
+    r = 1 + 0.25 * np.exp(-np.sum((P - np.array([0.0, 0.0, 1.0])) ** 2, axis=1) / 0.08)
+    return P * r[:, None] * np.array([1.0, 0.8, 0.6])
+
+
+# three classes of genus-0 shapes, each a map of the unit icosphere
+CLASSES = {"ellipsoid": lambda P: P * np.array([1.0, 0.8, 0.6]), "peanut": _peanut, "bump": _bump}
+
+
+def _write_genus0_classes(data) -> None:
+    """Three members per class: the shape, moved and scaled, and slightly bent."""
+    P, F = sphere(3)
+    for cls, shape in CLASSES.items():
+        V = shape(P)
+        members = (V, scale(rigid_motion(V, seed=1), 1.3), bend(V, 0.3, axis=0, normal=2))
+        for j, W in enumerate(members):
+            _write(data / cls / f"{cls}_{j}.off", W, F)
 
 
 def _write(path, V, F) -> None:
@@ -42,8 +65,7 @@ def _write(path, V, F) -> None:
 def indexed(tmp_path_factory):
     root = tmp_path_factory.mktemp("connection_index")
     data = root / "data"
-    genus0_dataset.write_dataset(data, quick=True, members=3, classes=CLASSES)
-    (data / "manifest.csv").unlink()  # the folder's subfolders are the labels
+    _write_genus0_classes(data)  # the folder's subfolders are the labels
     for j, (nu, nv) in enumerate(((30, 12), (34, 14))):
         _write(data / "torus" / f"torus_{j}.off", *torus_of_revolution(1.0, 0.4, nu, nv))
     _write(data / "band" / "moebius.off", *moebius_band())
@@ -83,7 +105,7 @@ def test_descriptor_layout_is_as_documented(indexed):
     for sid, row in shapes.iterrows():
         assert np.array_equal(row["descriptor"][:K], row["descriptor_trivial"]), sid
     # the stored values are the library's descriptor of the file, computed anew
-    sid = "peanut/peanut_01_bend.off"
+    sid = "peanut/peanut_2.off"
     want = connection_descriptor(prepare(*read_mesh(data / sid)), K).values
     assert np.allclose(shapes.loc[sid, "descriptor"], want, rtol=1e-7)
     spectra = pd.read_parquet(index / "spectra.parquet")
@@ -94,7 +116,7 @@ def test_descriptor_layout_is_as_documented(indexed):
 def test_every_shape_retrieves_itself_first_and_evaluate_runs(indexed, capsys):
     root, data, index, _, _ = indexed
     capsys.readouterr()
-    for sid in ("bump/bump_02_noise.off", "torus/torus_1.off"):
+    for sid in ("bump/bump_2.off", "torus/torus_1.off"):
         out = root / "query.json"
         assert main(["query", str(index), str(data / sid), "--top", "4", "--json", str(out)]) == 0
         doc = json.loads(out.read_text())
