@@ -17,13 +17,14 @@ import numpy as np
 import scipy.sparse as sp
 
 from descriptors.discretization.dofs import boundary_dofs, dof_map
+from descriptors.discretization.edge_pattern import edge_pattern
 from descriptors.discretization.lagrange_triangle import (
     check_order,
     local_matrices,
     reference_tensors,
 )
 from descriptors.discretization.transport import (
-    gauge_factors,
+    gauged_matrices,
     representative_dtype,
     transition_gauge,
 )
@@ -99,16 +100,9 @@ class Discretization:
         A, B : csc_matrix
             Real symmetric for a real gauge, complex Hermitian for a complex one.
         """
-        shape = (self.n_dofs, self.n_dofs)
-        if gauge is None and (S is None or not np.any(S)):
-            sA, sB = self.stiffness, self.mass
-        else:
-            g = self.node_signs(S) if gauge is None else gauge
-            w = gauge_factors(g, self.rep_face, self.rep_p, self.rep_q)
-            sA, sB = self.stiffness * w, self.mass * w
-        A = sp.csc_matrix((sA, self.indices, self.indptr), shape=shape)
-        B = sp.csc_matrix((sB, self.indices, self.indptr), shape=shape)
-        return A, B
+        if gauge is None and S is not None and np.any(S):
+            gauge = self.node_signs(S)
+        return gauged_matrices(self, self.rep_face, gauge)
 
     def boundary_dofs(self, loops: np.ndarray | None = None) -> np.ndarray:
         """Global nodes on the boundary (of the given loops only, if ``loops`` is given).
@@ -192,9 +186,8 @@ def discretize(
 def _p1_pattern(F: np.ndarray, L: np.ndarray, area: np.ndarray, topo: EdgeTopology, n: int) -> dict:
     """The P1 CSC pattern, trivial values and representatives, read off the edges.
 
-    The nonzeros of a P1 matrix are the diagonal and both directions of every edge, so the
-    pattern needs no sort of the ``9 m`` local entries, and the local matrices need not be
-    formed: P1 barycentric gradients make
+    The pattern comes from :func:`~descriptors.discretization.edge_pattern.edge_pattern`,
+    and the local matrices need not be formed: P1 barycentric gradients make
     :func:`~descriptors.discretization.lagrange_triangle.local_matrices` reduce to its metric terms
     (every other term of the contraction is an exact zero), which are computed here with
     the same operations. Values are summed over faces in increasing face order and the
@@ -202,7 +195,7 @@ def _p1_pattern(F: np.ndarray, L: np.ndarray, area: np.ndarray, topo: EdgeTopolo
     bit (an edge has at most two faces here).
     """
     ne = len(topo.edges)
-    lo, hi = topo.edges[:, 0], topo.edges[:, 1]
+    lo = topo.edges[:, 0]
     _, Mref = reference_tensors(1)
     l2 = L**2
     # stiffness: l_a²/(4A) on the diagonal; (l_c² − l_a² − l_b²)/(8A) for the edge (a, b)
@@ -212,24 +205,8 @@ def _p1_pattern(F: np.ndarray, L: np.ndarray, area: np.ndarray, topo: EdgeTopolo
     off_m = np.repeat(area * Mref[0, 1], 3)
     diag_m = np.repeat(area * Mref[0, 0], 3)
 
-    # column j holds rows [lower neighbours], j, [higher neighbours], ascending
-    n_low = np.bincount(hi, minlength=n)
-    n_up = np.bincount(lo, minlength=n)
-    indptr = np.empty(n + 1, dtype=np.int64)
-    indptr[0] = 0
-    np.cumsum(n_low + 1 + n_up, out=indptr[1:])
-    dpos = indptr[:-1] + n_low
-    # entry (hi, lo) sits in column lo: edges are sorted by (lo, hi), so rank = e − first of lo
-    pos_hl = np.arange(1, ne + 1) + (dpos - (np.cumsum(n_up) - n_up))[lo]
-    # entry (lo, hi) sits in column hi, ranked by lo among the edges ending at hi
-    by_hi = stable_order(hi)
-    pos_lh = np.empty(ne, dtype=np.int64)
-    pos_lh[by_hi] = np.arange(ne) + (indptr[:-1] - (np.cumsum(n_low) - n_low))[hi[by_hi]]
-    nnz = int(indptr[-1])
-    indices = np.empty(nnz, dtype=np.int32)
-    indices[dpos] = np.arange(n)
-    indices[pos_lh] = lo
-    indices[pos_hl] = hi
+    pat = edge_pattern(topo.edges, n)
+    dpos, pos_lh, pos_hl, nnz = pat.diagonal, pat.lo_hi, pat.hi_lo, pat.nnz
     stiffness, mass = np.empty(nnz), np.empty(nnz)
     # np.add.reduceat sums a long run pairwise: the diagonal is summed the same way as before
     corners = F.ravel()
@@ -260,8 +237,8 @@ def _p1_pattern(F: np.ndarray, L: np.ndarray, area: np.ndarray, topo: EdgeTopolo
     rep_p[pos_lh] = rep_q[pos_hl] = pl
     rep_q[pos_lh] = rep_p[pos_hl] = ph
     return {
-        "indptr": indptr.astype(np.int32),
-        "indices": indices,
+        "indptr": pat.indptr,
+        "indices": pat.indices,
         "stiffness": stiffness,
         "mass": mass,
         "rep_face": rep_face,

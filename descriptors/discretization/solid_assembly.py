@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from descriptors.discretization.edge_pattern import edge_pattern
 from descriptors.discretization.lagrange_tetrahedron import (
     check_order,
     local_matrices,
@@ -22,9 +23,8 @@ from descriptors.discretization.lagrange_tetrahedron import (
     reference_tensors,
 )
 from descriptors.discretization.solid_signs import solid_transition_gauge
-from descriptors.discretization.transport import gauge_factors, representative_dtype
+from descriptors.discretization.transport import gauged_matrices, representative_dtype
 from descriptors.mesh.solid_measure import volumes_from_lengths
-from descriptors.topology.edges import stable_order
 from descriptors.topology.tetrahedra import (
     LOCAL_EDGES,
     TetTopology,
@@ -133,16 +133,9 @@ class SolidDiscretization:
         -------
         A, B : csc_matrix
         """
-        shape = (self.n_dofs, self.n_dofs)
-        if gauge is None and (S is None or not np.any(S)):
-            sA, sB = self.stiffness, self.mass
-        else:
-            g = self.node_signs(S) if gauge is None else gauge
-            w = gauge_factors(g, self.rep_cell, self.rep_p, self.rep_q)
-            sA, sB = self.stiffness * w, self.mass * w
-        A = sp.csc_matrix((sA, self.indices, self.indptr), shape=shape)
-        B = sp.csc_matrix((sB, self.indices, self.indptr), shape=shape)
-        return A, B
+        if gauge is None and S is not None and np.any(S):
+            gauge = self.node_signs(S)
+        return gauged_matrices(self, self.rep_cell, gauge)
 
     def boundary_dofs(self, components: np.ndarray | None = None) -> np.ndarray:
         """Global nodes on the boundary (of the given components only, if given).
@@ -227,34 +220,16 @@ def _p1_assembly(
 ) -> dict[str, np.ndarray]:
     """The P1 CSC pattern, trivial values and representatives, read off the edges.
 
-    The nonzeros of a P1 matrix are the diagonal and both directions of every edge, so the
-    pattern needs no sort of the ``16 m`` local entries: column ``j`` holds the rows of its
-    lower neighbours, ``j``, then its higher neighbours, ascending, and the position of every
-    entry follows from the edges' order. The values are the local matrices' ten distinct
+    The pattern comes from :func:`~descriptors.discretization.edge_pattern.edge_pattern`
+    (no sort of the ``16 m`` local entries). The values are the local matrices' ten distinct
     entries (:func:`~descriptors.discretization.lagrange_tetrahedron.metric_entries`) summed
     over the cells of each vertex and edge, and the representative of a nonzero is its entry
     in the lowest cell holding both nodes, as in the general assembly.
     """
     ne = len(topo.edges)
-    lo, hi = topo.edges[:, 0], topo.edges[:, 1]
-    n_low = np.bincount(hi, minlength=n)
-    n_up = np.bincount(lo, minlength=n)
-    itype = np.int32 if 2 * ne + n < np.iinfo(np.int32).max else np.int64
-    indptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(n_low + 1 + n_up, out=indptr[1:])
-    dpos = indptr[:-1] + n_low
-    # entry (hi, lo) in column lo: edges are sorted by (lo, hi), so its rank there is e minus
-    # the first edge of lo
-    pos_hl = np.arange(1, ne + 1) + (dpos - (np.cumsum(n_up) - n_up))[lo]
-    # entry (lo, hi) in column hi, ranked by lo among the edges ending at hi
-    by_hi = stable_order(hi)
-    pos_lh = np.empty(ne, dtype=np.int64)
-    pos_lh[by_hi] = np.arange(ne) + (indptr[:-1] - (np.cumsum(n_low) - n_low))[hi[by_hi]]
-    nnz = int(indptr[-1])
-    indices = np.empty(nnz, dtype=itype)
-    indices[dpos] = np.arange(n)
-    indices[pos_lh] = lo
-    indices[pos_hl] = hi
+    lo = topo.edges[:, 0]
+    pat = edge_pattern(topo.edges, n)
+    dpos, pos_lh, pos_hl, nnz = pat.diagonal, pat.lo_hi, pat.hi_lo, pat.nnz
 
     diagonal, off = metric_entries(L)
     _, Mref = reference_tensors(1)
@@ -285,8 +260,8 @@ def _p1_assembly(
     rep_p[pos_lh] = rep_q[pos_hl] = p_lo
     rep_q[pos_lh] = rep_p[pos_hl] = p_hi
     return {
-        "indptr": indptr.astype(itype),
-        "indices": indices,
+        "indptr": pat.indptr,
+        "indices": pat.indices,
         "stiffness": stiffness,
         "mass": mass,
         "rep_cell": rep_cell,

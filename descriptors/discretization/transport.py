@@ -53,6 +53,7 @@ both, across which both factors change together.
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 
 from descriptors.discretization.lagrange_triangle import n_local_nodes, node_gauge
 from descriptors.discretization.transition_signs import edge_signs, vertex_signs
@@ -151,3 +152,33 @@ def gauge_factors(
     if np.iscomplexobj(gauge):
         return np.conj(gauge[rep_face, rep_p]) * gauge[rep_face, rep_q]
     return gauge[rep_face, rep_p] * gauge[rep_face, rep_q]
+
+
+def gauged_matrices(
+    disc, rep_cell: np.ndarray, gauge: np.ndarray | None
+) -> tuple[sp.csc_matrix, sp.csc_matrix]:
+    """Stiffness A and mass B of the bundle of ``gauge`` on a discretization's pattern.
+
+    Parameters
+    ----------
+    disc : Discretization or SolidDiscretization
+        Its ``n_dofs``, ``indptr``, ``indices``, trivial ``stiffness`` and ``mass`` and local
+        representatives ``rep_p``, ``rep_q``.
+    rep_cell : (nnz,) int array
+        The representative face or cell of every nonzero.
+    gauge : (m, nl) array or None
+        The bundle's unit scalar per face (or cell) and local node; None: the trivial bundle.
+
+    Returns
+    -------
+    A, B : csc_matrix
+        Real symmetric for a real gauge, complex Hermitian for a complex one.
+    """
+    sA, sB = disc.stiffness, disc.mass
+    if gauge is not None:
+        w = gauge_factors(gauge, rep_cell, disc.rep_p, disc.rep_q)
+        sA, sB = sA * w, sB * w
+    shape = (disc.n_dofs, disc.n_dofs)
+    A = sp.csc_matrix((sA, disc.indices, disc.indptr), shape=shape)
+    B = sp.csc_matrix((sB, disc.indices, disc.indptr), shape=shape)
+    return A, B
