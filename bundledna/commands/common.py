@@ -115,3 +115,41 @@ def read_problem_from_args(args, bc: bool = True):
         largest_component=args.largest_component,
         weld=args.weld,
     )
+
+
+def solve_and_report(args, problem, chis: list[str], max_beta: int, solve, t0: float) -> int:
+    """Solve the bundles ``chis`` with ``solve`` (a surface's or a solid's), write the
+    ``spectrum`` JSON to ``args.json`` and print the summary line; the exit status.
+
+    Only eigenvalues are written: dropping each bundle's eigenvectors keeps the peak memory of
+    all bundles at that of one.
+    """
+    import sys
+    import time
+
+    from ..output import write_json
+
+    def progress(i, n, chi):
+        print(f"  bundle {i + 1}/{n} chi={chi or '(none)'}", file=sys.stderr)
+
+    spectra = solve(
+        problem,
+        args.k,
+        chis,
+        max_beta=max_beta,
+        progress=progress,
+        workers=args.jobs,
+        keep_eigenvectors=False,
+    )
+    doc = spectra.as_dict(path=str(args.mesh))
+    doc["seconds"] = time.perf_counter() - t0
+    write_json(doc, args.json)
+    worst = max(float(b.residuals.max()) for b in spectra.bundles)
+    print(
+        f"done in {doc['seconds']:.2f} s; lowest eigenvalue per bundle: "
+        + ", ".join(f"{b.chi or '-'}={b.eigenvalues[0]:.6g}" for b in spectra.bundles[:8])
+        + (" ..." if len(spectra.bundles) > 8 else "")
+        + f"; max residual {worst:.1e}",
+        file=sys.stderr,
+    )
+    return 0

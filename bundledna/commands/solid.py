@@ -10,11 +10,10 @@ filled with tetrahedra by :mod:`descriptors.mesh.tetrahedralize`), and its bundl
 from __future__ import annotations
 
 import sys
-import time
 
 import numpy as np
 
-from ..output import write_json
+from .common import solve_and_report
 
 
 def add_tetrahedralize_option(
@@ -104,27 +103,4 @@ def run_solid_spectrum(args, problem, t0: float) -> int:
         file=sys.stderr,
     )
 
-    def progress(i, n, chi):
-        print(f"  bundle {i + 1}/{n} chi={chi or '(none)'}", file=sys.stderr)
-
-    spectra = solve_solid_bundles(
-        problem,
-        args.k,
-        chis,
-        max_beta=max_beta,
-        progress=progress,
-        workers=args.jobs,
-        keep_eigenvectors=False,
-    )
-    doc = spectra.as_dict(path=str(args.mesh))
-    doc["seconds"] = time.perf_counter() - t0
-    write_json(doc, args.json)
-    worst = max(float(b.residuals.max()) for b in spectra.bundles)
-    print(
-        f"done in {doc['seconds']:.2f} s; lowest eigenvalue per bundle: "
-        + ", ".join(f"{b.chi or '-'}={b.eigenvalues[0]:.6g}" for b in spectra.bundles[:8])
-        + (" ..." if len(spectra.bundles) > 8 else "")
-        + f"; max residual {worst:.1e}",
-        file=sys.stderr,
-    )
-    return 0
+    return solve_and_report(args, problem, chis, max_beta, solve_solid_bundles, t0)

@@ -12,6 +12,7 @@ from .common import (
     add_mesh_options,
     add_order_option,
     read_problem_from_args,
+    solve_and_report,
 )
 from .connection import add_connection_options, run_connection_spectrum, wants_connection
 from .solid import (
@@ -93,32 +94,7 @@ def run(args) -> int:
         file=sys.stderr,
     )
 
-    def progress(i, n, chi):
-        print(f"  bundle {i + 1}/{n} chi={chi or '(none)'}", file=sys.stderr)
-
-    # only eigenvalues are written: dropping each bundle's eigenvectors keeps the peak memory
-    # of all bundles at that of one
-    spectra = solve_bundles(
-        problem,
-        args.k,
-        chis,
-        max_beta=max_beta,
-        progress=progress,
-        workers=args.jobs,
-        keep_eigenvectors=False,
-    )
-    doc = spectra.as_dict(path=str(args.mesh))
-    doc["seconds"] = time.perf_counter() - t0
-    write_json(doc, args.json)
-    worst = max(float(b.residuals.max()) for b in spectra.bundles)
-    print(
-        f"done in {doc['seconds']:.2f} s; lowest eigenvalue per bundle: "
-        + ", ".join(f"{b.chi or '-'}={b.eigenvalues[0]:.6g}" for b in spectra.bundles[:8])
-        + (" ..." if len(spectra.bundles) > 8 else "")
-        + f"; max residual {worst:.1e}",
-        file=sys.stderr,
-    )
-    return 0
+    return solve_and_report(args, problem, chis, max_beta, solve_bundles, t0)
 
 
 def _run_holonomy(args, problem, t0: float) -> int:
