@@ -9,13 +9,16 @@ are measured the same way.
 
 from __future__ import annotations
 
+import argparse
 import compileall
 import json
+import logging
 import os
 import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -92,3 +95,42 @@ def median(rows: list[dict], key: str) -> float | None:
     """Median of ``key`` over the runs that have it and did not fail; None when none did."""
     vals = [r[key] for r in rows if r.get(key) is not None and "error" not in r]
     return float(np.median(vals)) if vals else None
+
+
+def part_main(
+    argv,
+    name: str,
+    description: str,
+    run: Callable[[Path, argparse.Namespace], dict],
+    markdown: Callable[[dict], str],
+    add_arguments: Callable[[argparse.ArgumentParser], None] | None = None,
+) -> int:
+    """The command line of one benchmark part: ``python -m experiments.bench.NAME``.
+
+    Parses ``--out`` (and what ``add_arguments`` adds), compiles the sources, calls
+    ``run(out, args)`` and writes ``NAME.json`` and ``NAME.md`` into ``out``, printing the
+    Markdown; the exit status.
+    """
+    ap = argparse.ArgumentParser(
+        prog=f"python -m experiments.bench.{name}", description=description
+    )
+    if add_arguments is not None:
+        add_arguments(ap)
+    ap.add_argument("--out", default=str(REPO / "bench"), help="output folder")
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", stream=sys.stderr)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    compile_sources()
+    doc = run(out, args)
+    doc["duration_s"] = time.perf_counter() - t0
+    (out / f"{name}.json").write_text(json.dumps(doc, indent=1, default=float))
+    (out / f"{name}.md").write_text(markdown(doc))
+    sys.stdout.write(markdown(doc))
+    return 0
+
+
+def add_reps(ap: argparse.ArgumentParser) -> None:
+    """``--reps N`` (default 3)."""
+    ap.add_argument("--reps", type=int, default=3, help="repetitions (default 3)")

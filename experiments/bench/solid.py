@@ -17,18 +17,20 @@ Krylov iteration: solves, products and dense work; LaPy's ``eigs`` with its fact
 
 from __future__ import annotations
 
-import argparse
-import json
 import logging
-import sys
-import time
 from importlib.metadata import version
 from pathlib import Path
 
 from descriptors.mesh.solid_measure import signed_volumes
 from descriptors.surfaces.solids import solid_torus
 from experiments.bench.figures import solid_markdown
-from experiments.bench.runner import REPO, K, compile_sources, rel_diff, run_task
+from experiments.bench.runner import (
+    K,
+    add_reps,
+    part_main,
+    rel_diff,
+    run_task,
+)
 
 log = logging.getLogger("experiments.bench")
 
@@ -116,21 +118,9 @@ def run_solid(out: Path, reps: int) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m experiments.bench.solid", description=__doc__)
-    ap.add_argument("--reps", type=int, default=3, help="repetitions (default 3)")
-    ap.add_argument("--out", default=str(REPO / "bench"), help="output folder")
-    args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", stream=sys.stderr)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    compile_sources()
-    doc = run_solid(out, args.reps)
-    doc["duration_s"] = time.perf_counter() - t0
-    (out / "solid.json").write_text(json.dumps(doc, indent=1, default=float))
-    (out / "solid.md").write_text(solid_markdown(doc))
-    sys.stdout.write(solid_markdown(doc))
-    return 0
+    return part_main(
+        argv, "solid", __doc__, lambda out, a: run_solid(out, a.reps), solid_markdown, add_reps
+    )
 
 
 if __name__ == "__main__":

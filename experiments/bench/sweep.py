@@ -15,10 +15,7 @@ through log time against log vertices; the figure draws every phase on log–log
 from __future__ import annotations
 
 import argparse
-import json
 import logging
-import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +23,12 @@ import numpy as np
 from descriptors.mesh.readers import read_mesh
 from descriptors.surfaces.sphere import fibonacci_sphere, sphere
 from experiments.bench.figures import sweep_markdown
-from experiments.bench.runner import REPO, K, compile_sources, rel_diff, run_task
+from experiments.bench.runner import (
+    K,
+    part_main,
+    rel_diff,
+    run_task,
+)
 from experiments.bench.studies import fit_exponent
 from experiments.bench.targets import PHASE_NAMES, PHASES, write_off
 from experiments.data import MESHES
@@ -158,24 +160,19 @@ def plot_sweep(doc: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m experiments.bench.sweep", description=__doc__)
+def _options(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--quick", action="store_true", help="two small sizes per kind")
     ap.add_argument("--no-lapy", action="store_true", help="bundledna only")
-    ap.add_argument("--out", default=str(REPO / "bench"), help="output folder")
-    args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", stream=sys.stderr)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    compile_sources()
+
+
+def _run(out: Path, args: argparse.Namespace) -> dict:
     doc = run_sweep(out, args.quick, not args.no_lapy)
-    doc["duration_s"] = time.perf_counter() - t0
-    (out / "sweep.json").write_text(json.dumps(doc, indent=1, default=float))
-    (out / "sweep.md").write_text(sweep_markdown(doc))
     plot_sweep(doc, out / "sweep.png")
-    sys.stdout.write(sweep_markdown(doc))
-    return 0
+    return doc
+
+
+def main(argv=None) -> int:
+    return part_main(argv, "sweep", __doc__, _run, sweep_markdown, _options)
 
 
 if __name__ == "__main__":

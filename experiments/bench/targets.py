@@ -28,11 +28,7 @@ over bundles (over all workers), so they add up to more than the wall time on 2 
 
 from __future__ import annotations
 
-import argparse
-import json
 import logging
-import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -41,7 +37,14 @@ from descriptors.mesh.readers import read_mesh
 from descriptors.surfaces.sphere import fibonacci_sphere
 from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 from experiments.bench.figures import targets_markdown
-from experiments.bench.runner import REPO, K, compile_sources, median, rel_diff, run_task
+from experiments.bench.runner import (
+    K,
+    add_reps,
+    median,
+    part_main,
+    rel_diff,
+    run_task,
+)
 from experiments.data import MESHES
 
 log = logging.getLogger("experiments.bench")
@@ -239,21 +242,14 @@ def run_targets(out: Path, reps: int) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m experiments.bench.targets", description=__doc__)
-    ap.add_argument("--reps", type=int, default=3, help="repetitions (default 3)")
-    ap.add_argument("--out", default=str(REPO / "bench"), help="output folder")
-    args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", stream=sys.stderr)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    compile_sources()
-    doc = run_targets(out, args.reps)
-    doc["duration_s"] = time.perf_counter() - t0
-    (out / "targets.json").write_text(json.dumps(doc, indent=1, default=float))
-    (out / "targets.md").write_text(targets_markdown(doc))
-    sys.stdout.write(targets_markdown(doc))
-    return 0
+    return part_main(
+        argv,
+        "targets",
+        __doc__,
+        lambda out, a: run_targets(out, a.reps),
+        targets_markdown,
+        add_reps,
+    )
 
 
 if __name__ == "__main__":
