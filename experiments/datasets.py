@@ -99,6 +99,35 @@ def base_shape(cls: str, quick: bool, seed: int | None):
     return V, F
 
 
+def vary(base, kind: str, s: int):
+    """A variant of kind ``kind`` (:data:`VARIANTS`) of a class's base shape, seeded by ``s``.
+
+    ``base(seed)`` gives the class's shape: the common sample for ``None``, an independent
+    one for a seed (``resample``). Every variant is then moved rigidly.
+
+    Returns
+    -------
+    V, F : arrays
+    """
+    rng = np.random.default_rng(s)
+    V, F = base(s if kind == "resample" else None)
+    if kind == "bend":
+        ext = np.ptp(V[:, 0])
+        V = bend(V, rng.uniform(0.4, 0.8) / ext * np.pi / 2, axis=0, normal=2)
+    elif kind == "noise":
+        V = add_noise(V, F, NOISE, seed=s)
+    elif kind == "remesh":
+        V, F = remesh(V, F, seed=s)
+    elif kind == "moved":
+        V = scale(V, float(rng.uniform(0.7, 1.4)))
+    return rigid_motion(V, seed=s + 7), F
+
+
+def member_seed(seed: int, classes, cls: str, j: int) -> int:
+    """The seed of member ``j`` of class ``cls`` among ``classes``."""
+    return seed * 100_003 + sorted(classes).index(cls) * 1009 + j
+
+
 def make_member(cls: str, j: int, quick: bool, seed: int):
     """Member ``j`` of class ``cls`` (see the module docstring), deterministic in ``seed``.
 
@@ -109,23 +138,35 @@ def make_member(cls: str, j: int, quick: bool, seed: int):
         The variant kind.
     """
     kind = VARIANTS[j % len(VARIANTS)]
-    s = seed * 100_003 + sorted(GENUS).index(cls) * 1009 + j
-    rng = np.random.default_rng(s)
-    if kind == "resample":
-        V, F = base_shape(cls, quick, seed=s)
-    else:
-        V, F = base_shape(cls, quick, seed=None)
-    if kind == "bend":
-        ext = np.ptp(V[:, 0])
-        V = bend(V, rng.uniform(0.4, 0.8) / ext * np.pi / 2, axis=0, normal=2)
-    elif kind == "noise":
-        V = add_noise(V, F, NOISE, seed=s)
-    elif kind == "remesh":
-        V, F = remesh(V, F, seed=s)
-    elif kind == "moved":
-        V = scale(V, float(rng.uniform(0.7, 1.4)))
-    V = rigid_motion(V, seed=s + 7)
+    s = member_seed(seed, GENUS, cls, j)
+    V, F = vary(lambda sd: base_shape(cls, quick, seed=sd), kind, s)
     return V, F, kind
+
+
+def write_members(out: Path, classes, members: int, make, genus) -> Path:
+    """Write ``members`` meshes of every class as ``out/<class>/<class>_<j>_<kind>.off`` and
+    the manifest (``path,label,genus,variant,vertices``); ``make(cls, j)`` gives
+    ``V, F, kind`` and ``genus(cls)`` the class's genus.
+    """
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for cls in classes:
+        (out / cls).mkdir(exist_ok=True)
+        for j in range(members):
+            V, F, kind = make(cls, j)
+            rel = f"{cls}/{cls}_{j:02d}_{kind}.off"
+            _write_off(out / rel, V, F)
+            rows.append(
+                {
+                    "path": rel,
+                    "label": cls,
+                    "genus": genus(cls),
+                    "variant": kind,
+                    "vertices": len(V),
+                }
+            )
+        print(f"dataset: class {cls} ({members} meshes)", file=sys.stderr, flush=True)
+    return _write_manifest(out, rows)
 
 
 def _write_off(path: Path, V: np.ndarray, F: np.ndarray) -> None:
@@ -175,30 +216,17 @@ def write_dataset(
     pathlib.Path
         The manifest (columns ``path,label,genus,variant``; paths relative to ``out``).
     """
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     classes = tuple(classes or (QUICK_CLASSES if quick else FULL_CLASSES))
-    members = members or (5 if quick else 8)
-    rows = []
     for cls in classes:
         if cls not in GENUS:
             raise ValueError(f"unknown class {cls!r}; choose from {', '.join(sorted(GENUS))}")
-        (out / cls).mkdir(exist_ok=True)
-        for j in range(members):
-            V, F, kind = make_member(cls, j, quick, seed)
-            rel = f"{cls}/{cls}_{j:02d}_{kind}.off"
-            _write_off(out / rel, V, F)
-            rows.append(
-                {
-                    "path": rel,
-                    "label": cls,
-                    "genus": GENUS[cls],
-                    "variant": kind,
-                    "vertices": len(V),
-                }
-            )
-        print(f"dataset: class {cls} ({members} meshes)", file=sys.stderr, flush=True)
-    return _write_manifest(out, rows)
+    return write_members(
+        Path(out),
+        classes,
+        members or (5 if quick else 8),
+        lambda cls, j: make_member(cls, j, quick, seed),
+        GENUS.get,
+    )
 
 
 SHARED_CHOICE = (

@@ -25,25 +25,17 @@ Variants (member ``j`` uses kind ``VARIANTS[j % 5]``, as in :mod:`experiments.da
 
 from __future__ import annotations
 
-import csv
 import os
-import sys
 from collections.abc import Callable
 from pathlib import Path
 
-import igl
 import numpy as np
 
 from descriptors.surfaces.perturbations import (
-    add_noise,
-    bend,
     random_rotation,
-    remesh,
-    rigid_motion,
-    scale,
 )
 from descriptors.surfaces.sphere import fibonacci_sphere, sphere
-from experiments.datasets import NOISE, VARIANTS
+from experiments.datasets import VARIANTS, member_seed, vary, write_members
 
 AXES = np.array([1.0, 0.8, 0.6])
 
@@ -100,18 +92,9 @@ def base_shape(cls: str, quick: bool, seed: int | None) -> tuple[np.ndarray, np.
 def make_member(cls: str, j: int, quick: bool, seed: int) -> tuple[np.ndarray, np.ndarray, str]:
     """Member ``j`` of class ``cls`` and its variant kind, deterministic in ``seed``."""
     kind = VARIANTS[j % len(VARIANTS)]
-    s = seed * 100_003 + sorted(CLASSES).index(cls) * 1009 + j
-    rng = np.random.default_rng(s)
-    V, F = base_shape(cls, quick, seed=s if kind == "resample" else None)
-    if kind == "bend":
-        V = bend(V, rng.uniform(0.4, 0.8) / np.ptp(V[:, 0]) * np.pi / 2, axis=0, normal=2)
-    elif kind == "noise":
-        V = add_noise(V, F, NOISE, seed=s)
-    elif kind == "remesh":
-        V, F = remesh(V, F, seed=s)
-    elif kind == "moved":
-        V = scale(V, float(rng.uniform(0.7, 1.4)))
-    return rigid_motion(V, seed=s + 7), F, kind
+    s = member_seed(seed, CLASSES, cls, j)
+    V, F = vary(lambda sd: base_shape(cls, quick, seed=sd), kind, s)
+    return V, F, kind
 
 
 def write_dataset(
@@ -139,31 +122,14 @@ def write_dataset(
     pathlib.Path
         The manifest (``path,label,genus,variant,vertices``; paths relative to ``out``).
     """
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     classes = tuple(classes or CLASSES)
-    members = members or (5 if quick else 8)
-    rows = []
     for cls in classes:
         if cls not in CLASSES:
             raise ValueError(f"unknown class {cls!r}; choose from {', '.join(CLASSES)}")
-        (out / cls).mkdir(exist_ok=True)
-        for j in range(members):
-            V, F, kind = make_member(cls, j, quick, seed)
-            rel = f"{cls}/{cls}_{j:02d}_{kind}.off"
-            igl.write_triangle_mesh(
-                str(out / rel),
-                np.ascontiguousarray(V),
-                np.ascontiguousarray(F, dtype=np.int64),
-                igl.FileEncoding.Ascii,  # keeps every digit
-            )
-            rows.append(
-                {"path": rel, "label": cls, "genus": 0, "variant": kind, "vertices": len(V)}
-            )
-        print(f"dataset: class {cls} ({members} meshes)", file=sys.stderr, flush=True)
-    manifest = out / "manifest.csv"
-    with open(manifest, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    return manifest
+    return write_members(
+        Path(out),
+        classes,
+        members or (5 if quick else 8),
+        lambda cls, j: make_member(cls, j, quick, seed),
+        lambda cls: 0,
+    )
