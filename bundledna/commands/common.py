@@ -153,3 +153,23 @@ def solve_and_report(args, problem, chis: list[str], max_beta: int, solve, t0: f
         file=sys.stderr,
     )
     return 0
+
+
+def write_one_bundle(args, problem, bundle, t0: float) -> dict:
+    """Write the ``spectrum`` JSON of a single bundle (``--holonomy``, ``--tangent``,
+    ``--degree``) to ``args.json``; the document written."""
+    import time
+
+    from ..output import write_json
+
+    doc = {
+        "mesh": {"path": str(args.mesh), **problem.info.as_dict()},
+        "order": problem.order,
+        "k": args.k,
+        "boundary_condition": problem.boundary_condition_label,
+        "generators": [g.as_dict() for g in problem.generators.generators],
+        "bundles": [bundle.as_dict()],
+        "seconds": time.perf_counter() - t0,
+    }
+    write_json(doc, args.json)
+    return doc

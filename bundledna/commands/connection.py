@@ -9,9 +9,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 
-from ..output import write_json
+from .common import write_one_bundle
 
 
 def _integer(text: str) -> int:
@@ -78,16 +77,7 @@ def run_connection_spectrum(args, problem, t0: float) -> int:
         file=sys.stderr,
     )
     s = _spectrum(args, problem, keep_eigenvectors=False)
-    doc = {
-        "mesh": {"path": str(args.mesh), **info.as_dict()},
-        "order": problem.order,
-        "k": args.k,
-        "boundary_condition": problem.boundary_condition_label,
-        "generators": [g.as_dict() for g in problem.generators.generators],
-        "bundles": [s.as_dict()],
-        "seconds": time.perf_counter() - t0,
-    }
-    write_json(doc, args.json)
+    doc = write_one_bundle(args, problem, s, t0)
     print(
         f"done in {doc['seconds']:.2f} s; lowest eigenvalue {s.eigenvalues[0]:.6g}; max "
         f"residual {float(s.residuals.max()):.1e}",

@@ -5,7 +5,6 @@ from __future__ import annotations
 import sys
 import time
 
-from ..output import write_json
 from .common import (
     add_bc_option,
     add_jobs_option,
@@ -13,6 +12,7 @@ from .common import (
     add_order_option,
     read_problem_from_args,
     solve_and_report,
+    write_one_bundle,
 )
 from .connection import add_connection_options, run_connection_spectrum, wants_connection
 from .solid import (
@@ -111,16 +111,7 @@ def _run_holonomy(args, problem, t0: float) -> int:
         file=sys.stderr,
     )
     s = holonomy_spectrum(problem, phases, args.k, keep_eigenvectors=False)
-    doc = {
-        "mesh": {"path": str(args.mesh), **info.as_dict()},
-        "order": problem.order,
-        "k": args.k,
-        "boundary_condition": problem.boundary_condition_label,
-        "generators": [g.as_dict() for g in problem.generators.generators],
-        "bundles": [s.as_dict()],
-        "seconds": time.perf_counter() - t0,
-    }
-    write_json(doc, args.json)
+    doc = write_one_bundle(args, problem, s, t0)
     print(
         f"done in {doc['seconds']:.2f} s; lowest eigenvalue {s.eigenvalues[0]:.6g} "
         f"({'real bundle ' + repr(s.chi) if s.real else 'complex'}); max residual "
