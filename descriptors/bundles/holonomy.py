@@ -11,11 +11,11 @@ gauge and the Hermitian matrices are built in
 Eigenproblem. ``H = A_r + i A_i`` (``A_r`` symmetric, ``A_i`` antisymmetric) and ``B``
 likewise. :func:`descriptors.linalg.eigen.eigensolve` takes the complex Hermitian pair as it
 is: the block Krylov method works on the n complex unknowns (each eigenvalue found once per
-complex multiplicity), and the shift-invert solves go through a CHOLMOD factorization of the
-real symmetric embedding ``[[A_r, −A_i], [A_i, A_r]]`` of ``A − σB`` acting on
-``(Re x, Im x)``. The embedding's two copies are coupled only through the nodes next to the
-generators (everywhere else the phase factors are 1); even so its factorization and solves
-cost more than twice a real bundle's (docs/benchmarks.md, the 20k torus, U(1) against real).
+complex multiplicity), and the shift-invert solves go through CHOLMOD's factorization of the
+complex Hermitian ``A − σB`` (a backend without complex support factorizes the real symmetric
+embedding ``[[A_r, −A_i], [A_i, A_r]]`` instead). The factorization costs about a real
+bundle's; the solves and the dense work are complex arithmetic, and a U(1) spectrum costs
+about 2.2 real ones (docs/benchmarks.md, the 20k torus, U(1) against real).
 """
 
 from __future__ import annotations
@@ -111,8 +111,7 @@ class HolonomySpectrum:
     chi : str or None
         The real bundle's χ when ``real``.
     solver : EigenResult
-        Provenance; for the complex problem ``solves`` counts complex columns, each one
-        solve with the real embedding of ``A − σB``.
+        Provenance; for the complex problem ``solves`` counts complex columns.
     """
 
     phases: np.ndarray
