@@ -27,6 +27,9 @@ REPO = Path(__file__).resolve().parents[2]
 K = 50
 
 
+log = logging.getLogger("experiments.bench")
+
+
 def compile_sources() -> None:
     """Byte-compile this repository's packages, once per benchmark run.
 
@@ -134,3 +137,22 @@ def part_main(
 def add_reps(ap: argparse.ArgumentParser) -> None:
     """``--reps N`` (default 3)."""
     ap.add_argument("--reps", type=int, default=3, help="repetitions (default 3)")
+
+
+def alternate(tasks: dict[str, dict], reps: int, label: str = "") -> dict[str, list]:
+    """Run every task ``reps`` times, in turn, the order reversed every other round (so that
+    a drift of the machine's speed falls on all alike); the results per task."""
+    rows: dict[str, list] = {name: [] for name in tasks}
+    for r in range(reps):
+        names = list(tasks) if r % 2 == 0 else list(tasks)[::-1]
+        for name in names:
+            res = run_task(tasks[name])
+            rows[name].append(res)
+            log.info(
+                "%s%-28s rep %d: %s",
+                label,
+                name,
+                r,
+                res.get("error") or f"{res['wall']:.2f} s, {res['rss_mib']:.0f} MiB",
+            )
+    return rows

@@ -17,7 +17,6 @@ Krylov iteration: solves, products and dense work; LaPy's ``eigs`` with its fact
 
 from __future__ import annotations
 
-import logging
 from importlib.metadata import version
 from pathlib import Path
 
@@ -27,12 +26,10 @@ from experiments.bench.figures import solid_markdown
 from experiments.bench.runner import (
     K,
     add_reps,
+    alternate,
     part_main,
     rel_diff,
-    run_task,
 )
-
-log = logging.getLogger("experiments.bench")
 
 # 213 slices of a disk of 12 rings (469 points): 99,897 vertices, 552,096 cells, with
 # cells about as long around the axis as across it (major radius 1, minor 0.4)
@@ -86,17 +83,7 @@ def run_solid(out: Path, reps: int) -> dict:
         "lapy": {"tool": "lapy_solid", "mesh": path, "k": K},
         "bundledna": {"tool": "bundledna_solid", "mesh": path, "k": K, "bundles": "trivial"},
     }
-    rows: dict[str, list] = {name: [] for name in tasks}
-    for r in range(reps):
-        for name in tasks if r % 2 == 0 else list(tasks)[::-1]:
-            res = run_task(tasks[name])
-            rows[name].append(res)
-            log.info(
-                "solid %-10s rep %d: %s",
-                name,
-                r,
-                res.get("error") or f"{res['wall']:.2f} s, {res['rss_mib']:.0f} MiB",
-            )
+    rows = alternate(tasks, reps, label="solid ")
     doc: dict = {
         "k": K,
         "reps": reps,

@@ -28,7 +28,6 @@ over bundles (over all workers), so they add up to more than the wall time on 2 
 
 from __future__ import annotations
 
-import logging
 from pathlib import Path
 
 import numpy as np
@@ -40,14 +39,12 @@ from experiments.bench.figures import targets_markdown
 from experiments.bench.runner import (
     K,
     add_reps,
+    alternate,
     median,
     part_main,
     rel_diff,
-    run_task,
 )
 from experiments.data import MESHES
-
-log = logging.getLogger("experiments.bench")
 
 PHASES = ("t_read", "t_setup", "t_order", "t_factorization", "t_solves", "t_products", "t_dense")
 PHASE_NAMES = ("read", "prepare", "order", "factorization", "solves", "products", "dense")
@@ -92,22 +89,6 @@ def _phases(rows: list[dict]) -> dict:
     return out
 
 
-def _alternate(tasks: dict[str, dict], reps: int) -> dict[str, list]:
-    rows: dict[str, list] = {name: [] for name in tasks}
-    for r in range(reps):
-        names = list(tasks) if r % 2 == 0 else list(tasks)[::-1]
-        for name in names:
-            res = run_task(tasks[name])
-            rows[name].append(res)
-            log.info(
-                "%-28s rep %d: %s",
-                name,
-                r,
-                res.get("error") or f"{res['wall']:.2f} s, {res['rss_mib']:.0f} MiB",
-            )
-    return rows
-
-
 def run_targets(out: Path, reps: int) -> dict:
     """Run the four target cases (module docstring); their phases, ratios and differences."""
     meshes = target_meshes(out / "meshes")
@@ -116,7 +97,7 @@ def run_targets(out: Path, reps: int) -> dict:
     # 1. trivial P1 on the 100k sphere
     sph = meshes["sphere 100k"]
     base = {"mesh": sph, "k": K, "read": True}
-    rows = _alternate(
+    rows = alternate(
         {
             "lapy": {"tool": "lapy", **base},
             "bundledna": {"tool": "bundledna", "bundles": "trivial", **base},
@@ -144,7 +125,7 @@ def run_targets(out: Path, reps: int) -> dict:
     # 2. all 16 bundles of the 89k genus-2 mesh on all cores, against one LaPy trivial run
     g2 = meshes["genus2 89k"]
     base = {"mesh": g2, "k": K, "read": True}
-    rows = _alternate(
+    rows = alternate(
         {
             "lapy": {"tool": "lapy", **base},
             "bundledna all": {
@@ -174,7 +155,7 @@ def run_targets(out: Path, reps: int) -> dict:
     # through the 2n real embedding)
     tor = meshes["torus 20k"]
     base = {"tool": "bundledna", "mesh": tor, "k": K, "read": True}
-    rows = _alternate(
+    rows = alternate(
         {"real χ=10": {**base, "bundles": "10"}, "U(1) a=(0.3, 0)": {**base, "holonomy": "0.3,0"}},
         reps,
     )
@@ -191,7 +172,7 @@ def run_targets(out: Path, reps: int) -> dict:
 
     # 3b. the tangent bundle against the same real bundle (a connection with curvature; the
     # complex factor CHOLMOD's own, no embedding)
-    rows = _alternate({"real χ=10": {**base, "bundles": "10"}, "TM": {**base, "tangent": 1}}, reps)
+    rows = alternate({"real χ=10": {**base, "bundles": "10"}, "TM": {**base, "tangent": 1}}, reps)
     case = {name: _phases(r) for name, r in rows.items()}
     if case["real χ=10"]["wall"] and case["TM"]["wall"]:
         in_process = {
@@ -205,7 +186,7 @@ def run_targets(out: Path, reps: int) -> dict:
     # and solved again and again in one process (imports and start-up paid once)
     base = {"tool": "per_shape", "mesh": meshes["kitten 10k"], "k": K, "reps": 5}
     tasks = {side: {**base, "side": side} for side in ("lapy", "bundledna")}
-    rows = _alternate(tasks, reps)
+    rows = alternate(tasks, reps)
     per = {
         side: [t for x in r if "error" not in x for t in x["per_shape"]] for side, r in rows.items()
     }
@@ -221,7 +202,7 @@ def run_targets(out: Path, reps: int) -> dict:
     # 4. higher orders: default solver against the ARPACK path
     for order, mesh in ((2, "genus2 22k"), (3, "genus2 22k")):
         base = {"tool": "bundledna", "mesh": meshes[mesh], "k": K, "read": True}
-        rows = _alternate(
+        rows = alternate(
             {
                 "bundledna": {**base, "order": order},
                 "bundledna arpack": {**base, "order": order, "method": "arpack"},
