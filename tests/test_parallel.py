@@ -252,8 +252,12 @@ from descriptors.spectra import prepare, solve_bundles
 from descriptors.surfaces.genus_surface import genus_surface
 p = prepare(*genus_surface(2, 14, seed=0))
 def report():
-    time.sleep(1.5)
-    open({str(pids)!r}, "w").write(" ".join(str(c.pid) for c in mp.active_children()))
+    # the pool is made anew for every call: wait for an instant when both workers run
+    kids = []
+    while len(kids) != 2:
+        time.sleep(0.05)
+        kids = mp.active_children()
+    open({str(pids)!r}, "w").write(" ".join(str(c.pid) for c in kids))
 threading.Thread(target=report, daemon=True).start()
 for _ in range(20):
     solve_bundles(p, 40, "all", workers=2, keep_eigenvectors=False)
