@@ -47,3 +47,30 @@ def plotly_camera(view: tuple[float, float]) -> dict:
     """plotly's scene camera for matplotlib's ``(elev, azim)``, z up."""
     eye = view_direction(view) * 2.1  # far enough to see the whole shape
     return {"eye": dict(zip("xyz", map(float, eye), strict=True)), "up": {"x": 0, "y": 0, "z": 1}}
+
+
+def plotly_layout(view: tuple[float, float], height: int, buttons: list, revision: str) -> dict:
+    """The report's 3-D figure layout: hidden axes, the camera of ``view``, a legend at the
+    bottom left and a drop-down of ``buttons``; ``revision`` keeps the user's camera across
+    restyles."""
+    hidden = dict(visible=False, showbackground=False)
+    return dict(
+        height=height,
+        margin=dict(l=0, r=0, t=40, b=0),
+        paper_bgcolor="white",
+        scene=dict(
+            xaxis=hidden,
+            yaxis=hidden,
+            zaxis=hidden,
+            aspectmode="data",
+            camera=plotly_camera(view),
+            dragmode="turntable",
+        ),
+        legend=dict(
+            x=0.0, y=0.0, xanchor="left", yanchor="bottom", bgcolor="rgba(255,255,255,0.7)"
+        ),
+        updatemenus=[
+            dict(buttons=buttons, direction="down", x=0.0, y=1.0, xanchor="left", yanchor="top")
+        ],
+        uirevision=revision,
+    )

@@ -25,7 +25,7 @@ from descriptors.mesh.measure import edge_lengths
 from descriptors.surfaces.sphere import sphere
 from experiments.data import MESHES
 from experiments.outputs import write_json
-from experiments.report.camera import plotly_camera, up_rotation
+from experiments.report.camera import plotly_layout, up_rotation
 
 __all__ = ["field_view", "write_field_view"]
 
@@ -151,28 +151,8 @@ def field_view(
         for t in group:
             visible[t] = True
         buttons.append(dict(label=f"N = {n}", method="restyle", args=[{"visible": visible}]))
-    hidden = dict(visible=False, showbackground=False)
     fig = go.Figure(traces)
-    fig.update_layout(
-        height=620,
-        margin=dict(l=0, r=0, t=40, b=0),
-        paper_bgcolor="white",
-        scene=dict(
-            xaxis=hidden,
-            yaxis=hidden,
-            zaxis=hidden,
-            aspectmode="data",
-            camera=plotly_camera(view),
-            dragmode="turntable",
-        ),
-        legend=dict(
-            x=0.0, y=0.0, xanchor="left", yanchor="bottom", bgcolor="rgba(255,255,255,0.7)"
-        ),
-        updatemenus=[
-            dict(buttons=buttons, direction="down", x=0.0, y=1.0, xanchor="left", yanchor="top")
-        ],
-        uirevision="fieldview",
-    )
+    fig.update_layout(**plotly_layout(view, 620, buttons, "fieldview"))
     summary = {
         "mesh": label,
         "vertices": int(info.vertices),

@@ -41,7 +41,7 @@ from descriptors.signatures.zero_sets import bundle_zero_set
 from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 from experiments.data import MESHES
 from experiments.outputs import write_json
-from experiments.report.camera import plotly_camera, up_rotation
+from experiments.report.camera import plotly_layout, up_rotation
 
 __all__ = ["bundle_view", "write_view"]
 
@@ -287,28 +287,8 @@ def bundle_view(
             hoverinfo="name",
         )
     )
-    hidden = dict(visible=False, showbackground=False)
     fig = go.Figure([surface, *lines])
-    fig.update_layout(
-        height=680,
-        margin=dict(l=0, r=0, t=40, b=0),
-        paper_bgcolor="white",
-        scene=dict(
-            xaxis=hidden,
-            yaxis=hidden,
-            zaxis=hidden,
-            aspectmode="data",
-            camera=plotly_camera(view),
-            dragmode="turntable",
-        ),
-        legend=dict(
-            x=0.0, y=0.0, xanchor="left", yanchor="bottom", bgcolor="rgba(255,255,255,0.7)"
-        ),
-        updatemenus=[
-            dict(buttons=buttons, direction="down", x=0.0, y=1.0, xanchor="left", yanchor="top")
-        ],
-        uirevision="view3d",
-    )
+    fig.update_layout(**plotly_layout(view, 680, buttons, "view3d"))
     summary = {
         "mesh": label,
         "vertices": int(len(Vp)),
