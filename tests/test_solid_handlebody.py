@@ -96,7 +96,9 @@ def test_double_covers(handlebody, order):
 
 
 def test_dirichlet_double_cover(handlebody):
-    problem = prepare_solid(*handlebody, bc="dirichlet")
+    """On the once refined mesh: fTetWild's output differs from run to run, and a coarse fill
+    of the thin handlebody may have fewer interior vertices than eigenvalues asked for."""
+    problem = prepare_solid(*red_refine(*handlebody), bc="dirichlet")
     triangles = problem.discretization.topo.triangles
     a = solve_solid_bundle(problem, "00", K).eigenvalues
     b = solve_solid_bundle(problem, "11", K).eigenvalues
