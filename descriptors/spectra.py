@@ -4,6 +4,7 @@ The implementation lives in :mod:`descriptors.bundles.problem` (reading and prep
 :mod:`descriptors.bundles.selection` (which bundles) and :mod:`descriptors.bundles.solve`
 (their spectra); for tetrahedral solids in :mod:`descriptors.mesh.solid_readers` (reading),
 :mod:`descriptors.mesh.tetrahedralize` (filling a closed surface),
+:mod:`descriptors.mesh.solid_writers` (keeping a fill),
 :mod:`descriptors.bundles.solid_problem` (preparing) and :mod:`descriptors.bundles.solid_solve`
 (their spectra, the same :class:`Spectra`). This module keeps the import path the README
 documents.
@@ -43,6 +44,7 @@ from descriptors.bundles.solve import (  # noqa: F401
     solve_bundles,
 )
 from descriptors.mesh.solid_readers import SOLID_FORMATS, is_solid_path, read_solid  # noqa: F401
+from descriptors.mesh.solid_writers import write_solid  # noqa: F401
 from descriptors.mesh.tetrahedralize import tetrahedralize  # noqa: F401
 
 __all__ = [
@@ -67,6 +69,7 @@ __all__ = [
     "is_solid_path",
     "read_solid",
     "tetrahedralize",
+    "write_solid",
     "read_solid_problem",
     "prepare_solid",
     "solid_default_shift",

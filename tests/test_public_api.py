@@ -16,6 +16,7 @@ PUBLIC = {
             "descriptors.bundles.solid_solve",
             "descriptors.mesh.solid_readers",
             "descriptors.mesh.tetrahedralize",
+            "descriptors.mesh.solid_writers",
         ),
         [
             "load_mesh",
@@ -24,6 +25,7 @@ PUBLIC = {
             "solve_bundles",
             "read_solid",
             "tetrahedralize",
+            "write_solid",
             "read_solid_problem",
             "prepare_solid",
             "solve_solid_bundles",

@@ -74,6 +74,7 @@ def register(sub) -> None:
         p,
         "every closed surface of the dataset",
         "index the solid (surfaces with a boundary stay surfaces)",
+        save=False,
     )
     p.add_argument(
         "--jobs",

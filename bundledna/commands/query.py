@@ -25,7 +25,10 @@ def register(sub) -> None:
     add_descriptor_options(p, "search")
     add_weld_option(p, "the query surface (default: as the index's shapes were)")
     add_tetrahedralize_option(
-        p, "the closed surface MESH", "query the solid (default: as the index's shapes were)"
+        p,
+        "the closed surface MESH",
+        "query the solid (default: as the index's shapes were)",
+        save=False,
     )
     p.add_argument(
         "--json",

@@ -17,9 +17,13 @@ from .common import solve_and_report
 
 
 def add_tetrahedralize_option(
-    p, what: str = "the closed surface MESH", then: str = "compute the spectra of the solid"
+    p,
+    what: str = "the closed surface MESH",
+    then: str = "compute the spectra of the solid",
+    save: bool = True,
 ) -> None:
-    """``--tetrahedralize [EDGE]``: fill a closed surface with tetrahedra and use the solid."""
+    """``--tetrahedralize [EDGE]``: fill a closed surface with tetrahedra and use the solid;
+    with ``save``, also ``--save-solid FILE``, which keeps the fill."""
     from descriptors.mesh.tetrahedralize import DEFAULT_EDGE
 
     p.add_argument(
@@ -33,12 +37,22 @@ def add_tetrahedralize_option(
         f"edge length EDGE times the bounding-box diagonal (default {DEFAULT_EDGE:g}) and "
         f"{then}",
     )
+    if save:
+        p.add_argument(
+            "--save-solid",
+            default=None,
+            metavar="FILE",
+            help="write the tetrahedra of --tetrahedralize to FILE (.msh, .mesh, .vtk or .vtu), "
+            "to be read again: fTetWild's fill differs from run to run",
+        )
 
 
 def wants_solid(args) -> bool:
     """Whether a command's MESH is to be read as a solid."""
     from descriptors.mesh.solid_readers import is_solid_path
 
+    if getattr(args, "save_solid", None) is not None and args.tetrahedralize is None:
+        raise ValueError("--save-solid writes the fill of --tetrahedralize, which is not given")
     return is_solid_path(args.mesh) or getattr(args, "tetrahedralize", None) is not None
 
 
@@ -48,6 +62,11 @@ def read_solid_problem_from_args(args, bc: bool = True):
 
     if getattr(args, "holonomy", None) is not None:
         raise ValueError("--holonomy applies to triangle meshes, not to tetrahedral ones")
+    save = getattr(args, "save_solid", None)
+    if save is not None:
+        from descriptors.mesh.solid_writers import solid_format
+
+        solid_format(save)  # a wrong extension is one line before, not after, the fill
     options = {
         "order": args.order,
         "generators": args.generators,
@@ -67,7 +86,12 @@ def read_solid_problem_from_args(args, bc: bool = True):
 
         V, F = load_mesh(args.mesh, largest_component=args.largest_component, weld=args.weld)
         V, T = tetrahedralize(V, F, args.tetrahedralize)
-        return prepare_solid(V, T, **options)
+        problem = prepare_solid(V, T, **options)
+        if save is not None:
+            from descriptors.mesh.solid_writers import write_solid
+
+            write_solid(save, V, T)
+        return problem
     if getattr(args, "weld", None) is not None:
         raise ValueError("--weld applies to triangle meshes; a tetrahedral mesh is read as is")
     return read_solid_problem(args.mesh, **options)
