@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -52,3 +53,15 @@ def test_versions_name_numpy_and_python():
     v = package_versions()
     assert v["numpy"] == np.__version__ and v["python"].count(".") == 2
     assert package_versions(("no-such-package-xyz",))["no-such-package-xyz"] is None
+
+
+def test_a_new_file_gets_the_umask_permissions_and_a_rewrite_keeps_them(tmp_path):
+    old = os.umask(0o027)
+    try:
+        fresh = write_text_atomic(tmp_path / "a.json", "{}\n")
+        assert fresh.stat().st_mode & 0o777 == 0o640  # not mkstemp's 0o600
+    finally:
+        os.umask(old)
+    fresh.chmod(0o604)
+    write_text_atomic(fresh, "[]\n")
+    assert fresh.stat().st_mode & 0o777 == 0o604

@@ -1,4 +1,6 @@
-"""The genus-2 handlebody (``eight.off`` filled by fTetWild): β = 2 and four bundles, each
+"""The genus-2 handlebody (``eight.off`` filled by fTetWild, kept in
+``data/solids/eight-handlebody.msh``: fTetWild's fill differs from run to run, and the orders
+below from fill to fill, 1.41 to 1.69 over four fills): β = 2 and four bundles, each
 nontrivial bundle's spectrum checked against the double cover along its transition set (a mesh
 of its own, built by :mod:`descriptors.topology.solid_double_cover` without the bundle
 machinery, solved as a scalar problem: by LaPy for P1), and the P1 and P2 spectra under uniform
@@ -6,17 +8,17 @@ refinement of the fTetWild mesh (nested meshes of one polyhedron, so no geometri
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from descriptors.bundles.solid_problem import prepare_solid
 from descriptors.bundles.solid_solve import solve_solid_bundle, solve_solid_bundles
-from descriptors.mesh.readers import read_mesh
-from descriptors.mesh.tetrahedralize import tetrahedralize
+from descriptors.mesh.solid_readers import read_solid
 from descriptors.topology.solid_double_cover import solid_double_cover
-from tests.conftest import shared_mesh
 
-pytest.importorskip("wildmeshing")
+SOLIDS = Path(__file__).resolve().parents[1] / "data" / "solids"
 
 K = 8
 NONTRIVIAL = ("10", "01", "11")
@@ -49,9 +51,8 @@ def red_refine(V: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 @pytest.fixture(scope="module")
 def handlebody() -> tuple[np.ndarray, np.ndarray]:
-    """``eight.off`` filled with tetrahedra (about 3 100 cells; ~12 s)."""
-    V, F = read_mesh(shared_mesh("eight.off"))
-    return tetrahedralize(V, F, 0.15)
+    """``eight.off`` filled with tetrahedra (1 313 vertices, 3 189 cells)."""
+    return read_solid(SOLIDS / "eight-handlebody.msh")
 
 
 def _lapy(V, T, k):
@@ -96,8 +97,8 @@ def test_double_covers(handlebody, order):
 
 
 def test_dirichlet_double_cover(handlebody):
-    """On the once refined mesh: fTetWild's output differs from run to run, and a coarse fill
-    of the thin handlebody may have fewer interior vertices than eigenvalues asked for."""
+    """On the once refined mesh: a coarse fill of the thin handlebody has few interior
+    vertices (7 in one fill), so few Dirichlet eigenvalues."""
     problem = prepare_solid(*red_refine(*handlebody), bc="dirichlet")
     triangles = problem.discretization.topo.triangles
     a = solve_solid_bundle(problem, "00", K).eigenvalues
@@ -125,15 +126,13 @@ def test_a_cut_that_is_no_cocycle_is_refused(handlebody):
 @pytest.mark.slow
 def test_orders_under_refinement(handlebody):
     """P1 on three nested meshes and P2 on two, every bundle, against the P2 spectrum of the
-    finest P2 mesh (44 563 nodes; it moved 2.6e-3 from the coarser P2 mesh, a tenth of the
-    finest P1 error).
+    finest P2 mesh (25 512 cells).
 
-    Measured: P1 errors 0.077, 0.031, 0.0095 (largest relative, 23 eigenvalues), order 1.34
-    then 1.69 against that reference, rising towards 2; Richardson's three-mesh estimate, free
-    of any reference, lags at 1.0-1.3 (median 1.17) because the coarsest fTetWild mesh is far
-    from the asymptotic range. P2 on the coarsest mesh (7 081 nodes) is within 2.6e-3, closer
-    than P1 on the finest (44 563 nodes). A P2 order needs a third P2 mesh (280 000 nodes),
-    beyond a test."""
+    Measured: P1 errors 0.093, 0.038, 0.012 (largest relative, 23 eigenvalues), order 1.28
+    then 1.65 against that reference, rising towards 2; Richardson's three-mesh estimate, free
+    of any reference, lags at 1.23 (median) because the coarse fTetWild mesh is far from the
+    asymptotic range. P2 on the coarsest mesh is within 3.8e-3, closer than P1 on the finest.
+    A P2 order needs a third P2 mesh (about 280 000 nodes), beyond a test."""
     meshes = [handlebody]
     for _ in range(2):
         meshes.append(red_refine(*meshes[-1]))

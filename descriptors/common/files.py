@@ -47,6 +47,7 @@ def atomic_write(
     tmp = Path(name)
     try:
         write(tmp)
+        os.chmod(tmp, _mode_for(path))
         if durable:
             with open(tmp, "rb+") as fh:
                 os.fsync(fh.fileno())
@@ -55,6 +56,18 @@ def atomic_write(
         tmp.unlink(missing_ok=True)
         raise
     return path
+
+
+def _mode_for(path: Path) -> int:
+    """The permissions ``path`` gets: those it has, or what the umask leaves of rw-rw-rw-
+    (the temporary is created rw------- by :func:`tempfile.mkstemp`)."""
+    try:
+        return path.stat().st_mode & 0o7777
+    except FileNotFoundError:
+        # the umask can only be read by setting it
+        umask = os.umask(0o022)
+        os.umask(umask)
+        return 0o666 & ~umask
 
 
 def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
