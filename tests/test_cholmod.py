@@ -114,17 +114,33 @@ def test_metis_called_directly_orders_like_cholmods_own_metis(problem, monkeypat
     # with METIS' default ten refinement iterations, the graph handed over is the one
     # CHOLMOD's own METIS interface builds: the same fill
     monkeypatch.setattr(metis, "_ITERATIONS", 10)
-    direct = cholmod.Analysis(low)
+    direct = cholmod.Analysis(low, ordering="metis")  # this small pattern would get AMD
     monkeypatch.setattr(cholmod, "metis_order", lambda n, indptr, rows, lib: None)
-    own = cholmod.Analysis(low)
+    own = cholmod.Analysis(low, ordering="metis")
     assert direct.lnz == own.lnz
     monkeypatch.undo()
     # one iteration: about the same fill (0.6 % more at 100k), the same solutions
-    fast = cholmod.Analysis(low)
+    fast = cholmod.Analysis(low, ordering="metis")
     assert 0.95 * own.lnz <= fast.lnz <= 1.05 * own.lnz
     R = np.random.default_rng(2).standard_normal((C.shape[0], 4))
     ref = cholmod.Factor(low, own).solve(R)
     assert np.abs(cholmod.Factor(low, fast).solve(R) - ref).max() < 1e-12 * np.abs(ref).max()
+
+
+def test_small_patterns_are_ordered_by_amd_with_the_same_solutions(problem, monkeypatch):
+    low = cholmod.Lower(shifted(problem, "01"))
+    assert low.n < cholmod.AMD_BELOW
+    called = []
+    monkeypatch.setattr(cholmod, "metis_order", lambda *a: called.append(a))
+    amd = cholmod.Analysis(low)
+    assert not called and amd.ordering == "amd"
+    assert amd.session.c.method[0].ordering == cholmod_library.AMD
+    monkeypatch.undo()
+    nd = cholmod.Analysis(low, ordering="metis")
+    assert nd.lnz != amd.lnz
+    R = np.random.default_rng(3).standard_normal((low.n, 4))
+    ref = cholmod.Factor(low, nd).solve(R)
+    assert np.abs(cholmod.Factor(low, amd).solve(R) - ref).max() < 1e-12 * np.abs(ref).max()
 
 
 def test_a_metis_without_64_bit_indices_is_not_called(monkeypatch):

@@ -133,7 +133,8 @@ _BREAKAGES = {
         ("cholmod", "cholespy"),
     ),
     "metis": (
-        "import descriptors.linalg.metis as m; m.takes_64_bit_indices = lambda lib: False",
+        "import descriptors.linalg.metis as m; m.takes_64_bit_indices = lambda lib: False\n"
+        "import descriptors.linalg.cholmod as ch; ch.AMD_BELOW = 0  # METIS on a small mesh",
         "does not take 64-bit indices",
         ("cholmod", "cholmod"),
     ),

@@ -5,8 +5,9 @@ own class orders and analyses the matrix again for every factorization; all bund
 share one sparsity pattern, so this module calls CHOLMOD directly (ctypes, through
 :mod:`descriptors.linalg.cholmod_library`, whose layout check guards the calls) with:
 
-- one analysis per pattern (:class:`Analysis`): a METIS ordering
-  (:func:`descriptors.linalg.metis.metis_order`) and a supernodal symbolic factorization,
+- one analysis per pattern (:class:`Analysis`): a fill-reducing ordering (CHOLMOD's AMD
+  below :data:`AMD_BELOW` unknowns, METIS nested dissection above,
+  :func:`descriptors.linalg.metis.metis_order`) and a supernodal symbolic factorization,
   reused by every factorization with that pattern;
 - per matrix (:class:`Factor`), a supernodal numeric factorization, which runs in dense
   blocks through the BLAS. A real factor is converted to a simplicial LL' factor with the
@@ -29,6 +30,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from descriptors.linalg.cholmod_library import (
+    AMD,
     COMPLEX,
     DOUBLE,
     GIVEN,
@@ -48,13 +50,19 @@ from descriptors.linalg.metis import metis_order
 NAME = "cholmod"
 LIBRARY = "cholmod"
 DESCRIPTION = (
-    "CHOLMOD (in cholespy) through its C interface: METIS ordering and symbolic analysis "
+    "CHOLMOD (in cholespy) through its C interface: AMD or METIS ordering and symbolic analysis "
     "once per sparsity pattern, supernodal numeric factorization, simplicial solves "
     "(supernodal for complex Hermitian matrices)"
 )
 
 # the backend factorizes complex Hermitian matrices itself (no real embedding)
 COMPLEX_NATIVE = True
+
+# Below this many unknowns AMD's order (a fifth of METIS' time) saves more than its extra fill
+# (1.16-1.25x at 10k) costs the factorization and fifty block solves: ordering, factorization
+# and solves 0.75-0.86x METIS' at 10k on four kinds of mesh, 1.01x at 20k, 1.03-1.05x at 30k
+# and 40k on spheres (docs/benchmarks.md, "Fill-reducing order by size")
+AMD_BELOW = 15_000
 
 _P = ct.POINTER
 
@@ -129,16 +137,20 @@ class Analysis:
         Symmetric; its lower triangle's pattern is analyzed.
     lib : optional
         From :func:`descriptors.linalg.cholmod_library.load` (loaded when not given).
+    ordering : {None, "amd", "metis"}
+        Fill-reducing ordering; None chooses by size (:data:`AMD_BELOW`).
 
     Raises
     ------
     ImportError
         If CHOLMOD cannot be used through this module.
     ValueError
-        If CHOLMOD refuses the matrix.
+        If CHOLMOD refuses the matrix, or for an unknown ``ordering``.
     """
 
-    def __init__(self, C: sp.spmatrix, lib=None):
+    def __init__(self, C: sp.spmatrix, lib=None, ordering: str | None = None):
+        if ordering not in (None, "amd", "metis"):
+            raise ValueError(f"ordering must be None, 'amd' or 'metis', got {ordering!r}")
         lib = lib or load()
         if lib is None:
             raise ImportError("CHOLMOD is not usable through cholespy's library")
@@ -146,7 +158,14 @@ class Analysis:
         self.session = _Session(lib)
         self.pattern = _as_lower(C)
         low = self.pattern
-        order = metis_order(low.n, low.indptr, low.indices, lib)
+        if ordering is None:
+            ordering = "amd" if low.n < AMD_BELOW else "metis"
+        self.ordering = ordering
+        order = None
+        if ordering == "amd":
+            self.session.c.method[0].ordering = AMD
+        else:
+            order = metis_order(low.n, low.indptr, low.indices, lib)
         c = ct.byref(self.session.c)
         if order is None:
             self.symbolic = lib.cholmod_analyze(ct.byref(low.sparse), c)

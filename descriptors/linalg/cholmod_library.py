@@ -19,7 +19,7 @@ from importlib import metadata
 # CHOLMOD constants (cholmod_core.h)
 REAL, INT, DOUBLE = 1, 0, 0
 COMPLEX = 2  # interleaved real and imaginary parts, numpy's complex128
-GIVEN, METIS = 1, 3
+GIVEN, AMD, METIS = 1, 2, 3
 SUPERNODAL = 2
 SOLVE_A = 0
 NOT_POSDEF = 1

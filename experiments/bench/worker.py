@@ -288,14 +288,16 @@ def run_per_shape(task) -> dict:
             return np.sort(evals)
 
     else:
-        from descriptors.bundles.problem import load_mesh, prepare
+        from descriptors.bundles.problem import prepare
         from descriptors.bundles.solve import solve_bundles
         from descriptors.linalg.runtime import configure_process
+        from descriptors.mesh.readers import read_mesh
 
         configure_process()
 
         def once():
-            V, F = load_mesh(task["mesh"])
+            # as index reads a shape: prepare validates the mesh once
+            V, F = read_mesh(task["mesh"])
             s = solve_bundles(prepare(V, F), task["k"], "trivial", workers=1,
                               keep_eigenvectors=False)  # fmt: skip
             return s.bundles[0].eigenvalues
