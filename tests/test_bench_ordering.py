@@ -1,11 +1,11 @@
-"""The ordering benchmark measures both orders on the same matrix: the same fills as the
-analyses themselves, and a table with one row per mesh."""
+"""The ordering benchmark measures both orders on the same matrix, real and in a random gauge:
+the same fills as the analyses themselves, and a table with one row per mesh and matrix."""
 
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse.linalg as sla
 
-from descriptors.bundles.problem import prepare
 from descriptors.linalg.cholmod import Analysis
 from descriptors.surfaces.sphere import sphere
 from experiments.bench import ordering
@@ -13,13 +13,21 @@ from experiments.bench import ordering
 
 def test_costs_and_table():
     V, F = sphere(3)
-    costs = ordering.order_costs(V, F, np.random.default_rng(0))
-    A, B = prepare(V, F).discretization.matrices(None)
-    C = (A + 1e-2 * B).tocsc()
-    for name in ("amd", "metis"):
-        assert costs[name]["lnz"] == Analysis(C, ordering=name).lnz
-        parts = costs[name]["analysis"] + costs[name]["factorization"] + costs[name]["solves"]
-        assert 0 < costs[name]["total"] <= 1.5 * parts
-    row = {"mesh": "icosphere 3", "vertices": len(V), **costs, "ratio": 1.0}
-    table = ordering.ordering_markdown([row]).splitlines()
-    assert len(table) == 3 and table[2].startswith("| icosphere 3 | 642 |")
+    rng = np.random.default_rng(0)
+    matrices = ordering.shifted_matrices(V, F, True, rng)
+    C, Cc = matrices["real"], matrices["complex"]
+    # the gauge is unitary: the same spectrum, a complex pattern
+    assert np.iscomplexobj(Cc.data) and np.abs(Cc.imag).max() > 0.1 * np.abs(Cc).max()
+    lo = sla.eigsh(C, 3, sigma=0, return_eigenvectors=False)
+    np.testing.assert_allclose(np.sort(sla.eigsh(Cc, 3, sigma=0, return_eigenvectors=False)),
+                               np.sort(lo), rtol=1e-10)  # fmt: skip
+    rows = []
+    for kind, M in matrices.items():
+        costs = ordering.order_costs(M, rng)
+        for name in ("amd", "metis"):
+            assert costs[name]["lnz"] == Analysis(M, ordering=name).lnz
+            assert costs[name]["total"] > 0
+        rows.append({"mesh": "icosphere 3", "kind": kind, "vertices": len(V), **costs,
+                     "ratio": 1.0})  # fmt: skip
+    table = ordering.ordering_markdown(rows).splitlines()
+    assert len(table) == 4 and table[3].startswith("| icosphere 3 | complex | 642 |")

@@ -143,6 +143,15 @@ def test_small_patterns_are_ordered_by_amd_with_the_same_solutions(problem, monk
     assert np.abs(cholmod.Factor(low, amd).solve(R) - ref).max() < 1e-12 * np.abs(ref).max()
 
 
+def test_complex_patterns_are_ordered_by_metis_at_any_size(problem):
+    C = shifted(problem, "01").tocoo()
+    a = np.random.default_rng(4).uniform(0.0, 2.0 * np.pi, C.shape[0])
+    gauged = sp.csc_matrix((C.data * np.exp(1j * (a[C.row] - a[C.col])), (C.row, C.col)))
+    assert C.shape[0] < cholmod.AMD_BELOW
+    assert cholmod.Analysis(gauged).ordering == "metis"
+    assert cholmod.Analysis(C).ordering == "amd"
+
+
 def test_a_metis_without_64_bit_indices_is_not_called(monkeypatch):
     lib = cholmod_library.load()
     assert metis.takes_64_bit_indices(lib)

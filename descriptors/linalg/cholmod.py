@@ -5,8 +5,8 @@ own class orders and analyses the matrix again for every factorization; all bund
 share one sparsity pattern, so this module calls CHOLMOD directly (ctypes, through
 :mod:`descriptors.linalg.cholmod_library`, whose layout check guards the calls) with:
 
-- one analysis per pattern (:class:`Analysis`): a fill-reducing ordering (CHOLMOD's AMD
-  below :data:`AMD_BELOW` unknowns, METIS nested dissection above,
+- one analysis per pattern (:class:`Analysis`): a fill-reducing ordering (CHOLMOD's AMD for
+  a real matrix below :data:`AMD_BELOW` unknowns, METIS nested dissection otherwise,
   :func:`descriptors.linalg.metis.metis_order`) and a supernodal symbolic factorization,
   reused by every factorization with that pattern;
 - per matrix (:class:`Factor`), a supernodal numeric factorization, which runs in dense
@@ -59,9 +59,11 @@ DESCRIPTION = (
 COMPLEX_NATIVE = True
 
 # Below this many unknowns AMD's order (a fifth of METIS' time) saves more than its extra fill
-# (1.16-1.25x at 10k) costs the factorization and fifty block solves: ordering, factorization
-# and solves 0.75-0.86x METIS' at 10k on four kinds of mesh, 1.01x at 20k, 1.03-1.05x at 30k
-# and 40k on spheres (docs/benchmarks.md, "Fill-reducing order by size")
+# (1.16-1.25x at 10k) costs the factorization and fifty block solves of a real matrix:
+# ordering, factorization and solves 0.75-0.86x METIS' at 10k on four kinds of mesh, 1.01x at
+# 20k, 1.03-1.05x at 30k and 40k on spheres. A complex factor's arithmetic is four times the
+# work on the same fill, and there METIS is the faster at 10k already (AMD 1.05-1.12x):
+# complex patterns always get METIS (docs/benchmarks.md, "Fill-reducing order by size").
 AMD_BELOW = 15_000
 
 _P = ct.POINTER
@@ -138,7 +140,8 @@ class Analysis:
     lib : optional
         From :func:`descriptors.linalg.cholmod_library.load` (loaded when not given).
     ordering : {None, "amd", "metis"}
-        Fill-reducing ordering; None chooses by size (:data:`AMD_BELOW`).
+        Fill-reducing ordering; None chooses AMD for a real pattern below :data:`AMD_BELOW`
+        unknowns, METIS otherwise.
 
     Raises
     ------
@@ -159,7 +162,7 @@ class Analysis:
         self.pattern = _as_lower(C)
         low = self.pattern
         if ordering is None:
-            ordering = "amd" if low.n < AMD_BELOW else "metis"
+            ordering = "amd" if low.n < AMD_BELOW and not low.complex else "metis"
         self.ordering = ordering
         order = None
         if ordering == "amd":

@@ -7,8 +7,10 @@ that depend on the order: one analysis, one numeric factorization, and about fif
 blocks of four right-hand sides (what the block method makes at k = 50). Meshes: the kitten of
 ``data/meshes`` (10k) and once subdivided (40k), Fibonacci spheres of 10k to 40k vertices, an
 icosphere of 10k and the 10k cup, so that the threshold
-:data:`~descriptors.linalg.cholmod.AMD_BELOW`
-rests on more than one kind of mesh.
+:data:`~descriptors.linalg.cholmod.AMD_BELOW` rests on more than one kind of mesh. The 10k
+meshes also give a complex Hermitian matrix of the same pattern (``A − σB`` in a random gauge,
+``e^{i(a_i − a_j)}`` on entry ij: unitarily equivalent, so as well conditioned), whose
+factorization and solves cost about four times the real ones.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import scipy.sparse as sp
 
 from descriptors.bundles.problem import prepare
 from descriptors.linalg.cholmod import Analysis, Factor
@@ -44,12 +47,23 @@ def ordering_meshes() -> dict[str, tuple[np.ndarray, np.ndarray]]:
     return meshes
 
 
-def order_costs(V: np.ndarray, F: np.ndarray, rng: np.random.Generator) -> dict[str, dict]:
-    """Per ordering, the median seconds of analysis, factorization and the block solves, and
-    the factor's size; the two orderings alternate, so that a slow spell hits both."""
+def shifted_matrices(V: np.ndarray, F: np.ndarray, complex_too: bool, rng) -> dict:
+    """``A − σB`` of the trivial P1 bundle (σ = −0.01), and its random gauge when asked."""
     A, B = prepare(V, F).discretization.matrices(None)
     C = (A + 1e-2 * B).tocsc()
-    R = rng.standard_normal((C.shape[0], 4))
+    out = {"real": C}
+    if complex_too:
+        Cc = C.tocoo()
+        a = rng.uniform(0.0, 2.0 * np.pi, C.shape[0])
+        phase = np.exp(1j * (a[Cc.row] - a[Cc.col]))
+        out["complex"] = sp.csc_matrix((Cc.data * phase, (Cc.row, Cc.col)), shape=C.shape)
+    return out
+
+
+def order_costs(C: sp.spmatrix, rng: np.random.Generator) -> dict[str, dict]:
+    """Per ordering, the median seconds of analysis, factorization and the block solves, and
+    the factor's size; the two orderings alternate, so that a slow spell hits both."""
+    R = rng.standard_normal((C.shape[0], 4)).astype(C.dtype)
     runs: dict[str, list] = {"amd": [], "metis": []}
     for _ in range(REPS):
         for ordering, rows in runs.items():
@@ -72,13 +86,15 @@ def order_costs(V: np.ndarray, F: np.ndarray, rng: np.random.Generator) -> dict[
 
 
 def run_ordering(out: Path) -> list[dict]:
-    """One row per mesh: both orderings' costs and the ratio of their totals."""
+    """One row per mesh and kind of matrix: both orderings' costs and the ratio of their
+    totals."""
     rng = np.random.default_rng(0)
     rows = []
     for name, (V, F) in ordering_meshes().items():
-        c = order_costs(V, F, rng)
-        rows.append({"mesh": name, "vertices": len(V), **c,
-                     "ratio": c["amd"]["total"] / c["metis"]["total"]})  # fmt: skip
+        for kind, C in shifted_matrices(V, F, len(V) < 15_000, rng).items():
+            c = order_costs(C, rng)
+            rows.append({"mesh": name, "kind": kind, "vertices": len(V), **c,
+                         "ratio": c["amd"]["total"] / c["metis"]["total"]})  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
     (out / "ordering.json").write_text(json.dumps(rows, indent=1) + "\n")
     return rows
@@ -87,9 +103,9 @@ def run_ordering(out: Path) -> list[dict]:
 def ordering_markdown(rows: list[dict]) -> str:
     """The comparison as a markdown table."""
     lines = [
-        "| mesh | vertices | AMD: order + factor + solves (s) | METIS (s) | fill AMD / METIS "
-        "| AMD / METIS |",
-        "|---|---:|---|---|---:|---:|",
+        "| mesh | matrix | vertices | AMD: order + factor + solves (s) | METIS (s) "
+        "| fill AMD / METIS | AMD / METIS |",
+        "|---|---|---:|---|---|---:|---:|",
     ]
     for r in rows:
         a, m = r["amd"], r["metis"]
@@ -98,7 +114,7 @@ def ordering_markdown(rows: list[dict]) -> str:
             f"{m['analysis']:.3f} + {m['factorization']:.3f} + {m['solves']:.3f}",
         ]
         lines.append(
-            f"| {r['mesh']} | {r['vertices']} | {parts[0]} | {parts[1]} | "
+            f"| {r['mesh']} | {r['kind']} | {r['vertices']} | {parts[0]} | {parts[1]} | "
             f"{a['lnz'] / m['lnz']:.2f} | {r['ratio']:.2f} |"
         )
     return "\n".join(lines) + "\n"
