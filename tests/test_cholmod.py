@@ -8,6 +8,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from descriptors.bundles.problem import prepare
+from descriptors.bundles.solid_problem import prepare_solid
 from descriptors.bundles.solve import default_shift, solve_bundles
 from descriptors.linalg import (
     cholespy_solver,
@@ -17,6 +18,7 @@ from descriptors.linalg import (
     factorization,
     metis,
 )
+from descriptors.surfaces.solids import solid_torus
 from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 
 
@@ -150,6 +152,17 @@ def test_complex_patterns_are_ordered_by_metis_at_any_size(problem):
     assert C.shape[0] < cholmod.AMD_BELOW
     assert cholmod.Analysis(gauged).ordering == "metis"
     assert cholmod.Analysis(C).ordering == "amd"
+
+
+def test_a_small_solid_whose_amd_fill_is_large_gets_metis():
+    A, B = prepare_solid(*solid_torus(1.0, 0.4, 40, 5)).discretization.matrices(None)
+    low = cholmod.Lower((A + 1e-2 * B).tocsc())
+    assert low.n < cholmod.AMD_BELOW
+    amd = cholmod.Analysis(low, ordering="amd")
+    assert amd.lnz > cholmod.AMD_FILL * low.indptr[-1]  # 19 entries per entry of the matrix
+    chosen = cholmod.Analysis(low)
+    assert chosen.ordering == "metis" and chosen.lnz < amd.lnz
+    assert chosen.lnz == cholmod.Analysis(low, ordering="metis").lnz
 
 
 def test_a_metis_without_64_bit_indices_is_not_called(monkeypatch):

@@ -65,6 +65,10 @@ COMPLEX_NATIVE = True
 # work on the same fill, and there METIS is the faster at 10k already (AMD 1.05-1.12x):
 # complex patterns always get METIS (docs/benchmarks.md, "Fill-reducing order by size").
 AMD_BELOW = 15_000
+# ... unless AMD's factor holds more than this many entries per entry of the lower triangle:
+# 4.7-11.3 on surfaces (P1-P3) and the P2 handlebody, where AMD is 0.68-0.87x, but 18-45 on
+# solid tori, where METIS is 1.25-2.4x faster (a 3-D graph's nested dissection gains more)
+AMD_FILL = 14.0
 
 _P = ct.POINTER
 
@@ -141,7 +145,7 @@ class Analysis:
         From :func:`descriptors.linalg.cholmod_library.load` (loaded when not given).
     ordering : {None, "amd", "metis"}
         Fill-reducing ordering; None chooses AMD for a real pattern below :data:`AMD_BELOW`
-        unknowns, METIS otherwise.
+        unknowns whose AMD fill stays below :data:`AMD_FILL`, METIS otherwise.
 
     Raises
     ------
@@ -161,13 +165,25 @@ class Analysis:
         self.session = _Session(lib)
         self.pattern = _as_lower(C)
         low = self.pattern
-        if ordering is None:
+        chosen = ordering is None
+        if chosen:
             ordering = "amd" if low.n < AMD_BELOW and not low.complex else "metis"
+        self.symbolic = None
+        self._analyse(ordering)
+        if chosen and ordering == "amd" and self.lnz > AMD_FILL * low.indptr[-1]:
+            # a solid's graph: nested dissection's smaller fill is worth its time
+            self._free_symbolic()
+            self._analyse("metis")
+
+    def _analyse(self, ordering: str) -> None:
+        """The symbolic factor with this ordering."""
+        low, lib = self.pattern, self.lib
         self.ordering = ordering
         order = None
         if ordering == "amd":
             self.session.c.method[0].ordering = AMD
         else:
+            self.session.c.method[0].ordering = METIS
             order = metis_order(low.n, low.indptr, low.indices, lib)
         c = ct.byref(self.session.c)
         if order is None:
@@ -182,6 +198,12 @@ class Analysis:
             raise ValueError(f"CHOLMOD analysis failed (status {self.session.c.status})")
         self.lnz = float(self.session.c.lnz)
 
+    def _free_symbolic(self) -> None:
+        if self.symbolic:
+            p = ct.c_void_p(self.symbolic)
+            self.lib.cholmod_free_factor(ct.byref(p), ct.byref(self.session.c))
+            self.symbolic = None
+
     def matches(self, C) -> bool:
         """Whether the lower triangle of ``C`` (sparse or :class:`Lower`) has this pattern."""
         return self.pattern.same_pattern(_as_lower(C))
@@ -190,9 +212,7 @@ class Analysis:
         lib, session = getattr(self, "lib", None), getattr(self, "session", None)
         if lib is not None and session is not None and session.c is not None:
             if getattr(self, "symbolic", None):
-                p = ct.c_void_p(self.symbolic)
-                lib.cholmod_free_factor(ct.byref(p), ct.byref(session.c))
-                self.symbolic = None
+                self._free_symbolic()
             session.close()
 
 

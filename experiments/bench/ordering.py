@@ -6,11 +6,12 @@
 that depend on the order: one analysis, one numeric factorization, and about fifty solves with
 blocks of four right-hand sides (what the block method makes at k = 50). Meshes: the kitten of
 ``data/meshes`` (10k) and once subdivided (40k), Fibonacci spheres of 10k to 40k vertices, an
-icosphere of 10k and the 10k cup, so that the threshold
-:data:`~descriptors.linalg.cholmod.AMD_BELOW` rests on more than one kind of mesh. The 10k
-meshes also give a complex Hermitian matrix of the same pattern (``A − σB`` in a random gauge,
-``e^{i(a_i − a_j)}`` on entry ij: unitarily equivalent, so as well conditioned), whose
-factorization and solves cost about four times the real ones.
+icosphere of 10k and the 10k cup, a P2 sphere, two solid tori and the P2 handlebody of
+``data/solids``, so that :data:`~descriptors.linalg.cholmod.AMD_BELOW` and
+:data:`~descriptors.linalg.cholmod.AMD_FILL` rest on more than one kind of mesh. The 10k
+surfaces also give a complex Hermitian matrix of the same pattern (:func:`gauged`: unitarily
+equivalent, so as well conditioned), whose factorization and solves cost about four times the
+real ones. "chosen" is what :class:`~descriptors.linalg.cholmod.Analysis` picks by itself.
 """
 
 from __future__ import annotations
@@ -24,40 +25,56 @@ import numpy as np
 import scipy.sparse as sp
 
 from descriptors.bundles.problem import prepare
+from descriptors.bundles.solid_problem import prepare_solid
 from descriptors.linalg.cholmod import Analysis, Factor
 from descriptors.mesh.readers import read_mesh
+from descriptors.mesh.solid_readers import read_solid
+from descriptors.surfaces.solids import solid_torus
 from descriptors.surfaces.sphere import fibonacci_sphere, sphere
 from experiments.bench.runner import REPO
 from experiments.data import MESHES
 
+SOLIDS = REPO / "data" / "solids"
 BLOCK_SOLVES = 50
 REPS = 7
 
 
-def ordering_meshes() -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """The meshes of the comparison, by name."""
+def ordering_matrices(rng: np.random.Generator):
+    """``(mesh, matrix kind, unknowns, A − σB)`` of the comparison: P1 surfaces (real, and
+    complex at 10k), a P2 surface, and solids, whose 3-D graphs AMD fills far more."""
     import igl
 
     kitten = read_mesh(MESHES / "kitten.off")
-    meshes = {"kitten": kitten, "kitten x1": igl.upsample(*kitten)}
+    surfaces = {"kitten": kitten, "kitten x1": igl.upsample(*kitten)}
     for n in (10_000, 20_000, 30_000, 40_000):
-        meshes[f"fibonacci {n // 1000}k"] = fibonacci_sphere(n)
-    meshes["icosphere 5"] = sphere(5)
-    meshes["cup"] = read_mesh(MESHES / "cup.off")
-    return meshes
+        surfaces[f"fibonacci {n // 1000}k"] = fibonacci_sphere(n)
+    surfaces["icosphere 5"] = sphere(5)
+    surfaces["cup"] = read_mesh(MESHES / "cup.off")
+    for name, (V, F) in surfaces.items():
+        C = shifted(prepare(V, F))
+        yield name, "real", C
+        if len(V) < 15_000:
+            yield name, "complex", gauged(C, rng)
+    yield "fibonacci 3.5k, P2", "real", shifted(prepare(*fibonacci_sphere(3_500), 2))
+    for slices, rings in ((40, 5), (64, 8)):
+        V, T = solid_torus(1.0, 0.4, slices, rings)
+        yield f"solid torus {slices} x {rings}", "real", shifted(prepare_solid(V, T))
+    V, T = read_solid(SOLIDS / "eight-handlebody.msh")
+    yield "handlebody, P2", "real", shifted(prepare_solid(V, T, order=2))
 
 
-def shifted_matrices(V: np.ndarray, F: np.ndarray, complex_too: bool, rng) -> dict:
-    """``A − σB`` of the trivial P1 bundle (σ = −0.01), and its random gauge when asked."""
-    A, B = prepare(V, F).discretization.matrices(None)
-    C = (A + 1e-2 * B).tocsc()
-    out = {"real": C}
-    if complex_too:
-        Cc = C.tocoo()
-        a = rng.uniform(0.0, 2.0 * np.pi, C.shape[0])
-        phase = np.exp(1j * (a[Cc.row] - a[Cc.col]))
-        out["complex"] = sp.csc_matrix((Cc.data * phase, (Cc.row, Cc.col)), shape=C.shape)
-    return out
+def shifted(problem) -> sp.csc_matrix:
+    """``A − σB`` of a prepared problem's trivial bundle, σ = −0.01."""
+    A, B = problem.discretization.matrices(None)
+    return (A + 1e-2 * B).tocsc()
+
+
+def gauged(C: sp.spmatrix, rng: np.random.Generator) -> sp.csc_matrix:
+    """``C`` in a random gauge: entry ij times e^{i(a_i − a_j)}, unitarily equivalent."""
+    Cc = C.tocoo()
+    a = rng.uniform(0.0, 2.0 * np.pi, C.shape[0])
+    phase = np.exp(1j * (a[Cc.row] - a[Cc.col]))
+    return sp.csc_matrix((Cc.data * phase, (Cc.row, Cc.col)), shape=C.shape)
 
 
 def order_costs(C: sp.spmatrix, rng: np.random.Generator) -> dict[str, dict]:
@@ -90,11 +107,13 @@ def run_ordering(out: Path) -> list[dict]:
     totals."""
     rng = np.random.default_rng(0)
     rows = []
-    for name, (V, F) in ordering_meshes().items():
-        for kind, C in shifted_matrices(V, F, len(V) < 15_000, rng).items():
-            c = order_costs(C, rng)
-            rows.append({"mesh": name, "kind": kind, "vertices": len(V), **c,
-                         "ratio": c["amd"]["total"] / c["metis"]["total"]})  # fmt: skip
+    for name, kind, C in ordering_matrices(rng):
+        c = order_costs(C, rng)
+        chosen = Analysis(C)
+        rows.append({"mesh": name, "kind": kind, "unknowns": C.shape[0], **c,
+                     "ratio": c["amd"]["total"] / c["metis"]["total"],
+                     "amd_fill": c["amd"]["lnz"] / sp.tril(C).nnz,
+                     "chosen": chosen.ordering})  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
     (out / "ordering.json").write_text(json.dumps(rows, indent=1) + "\n")
     return rows
@@ -103,9 +122,9 @@ def run_ordering(out: Path) -> list[dict]:
 def ordering_markdown(rows: list[dict]) -> str:
     """The comparison as a markdown table."""
     lines = [
-        "| mesh | matrix | vertices | AMD: order + factor + solves (s) | METIS (s) "
-        "| fill AMD / METIS | AMD / METIS |",
-        "|---|---|---:|---|---|---:|---:|",
+        "| mesh | matrix | unknowns | AMD: order + factor + solves (s) | METIS (s) "
+        "| AMD fill | fill AMD / METIS | AMD / METIS | chosen |",
+        "|---|---|---:|---|---|---:|---:|---:|---|",
     ]
     for r in rows:
         a, m = r["amd"], r["metis"]
@@ -114,8 +133,9 @@ def ordering_markdown(rows: list[dict]) -> str:
             f"{m['analysis']:.3f} + {m['factorization']:.3f} + {m['solves']:.3f}",
         ]
         lines.append(
-            f"| {r['mesh']} | {r['kind']} | {r['vertices']} | {parts[0]} | {parts[1]} | "
-            f"{a['lnz'] / m['lnz']:.2f} | {r['ratio']:.2f} |"
+            f"| {r['mesh']} | {r['kind']} | {r['unknowns']} | {parts[0]} | {parts[1]} | "
+            f"{r['amd_fill']:.1f} | {a['lnz'] / m['lnz']:.2f} | {r['ratio']:.2f} | "
+            f"{r['chosen'].upper()} |"
         )
     return "\n".join(lines) + "\n"
 
