@@ -52,6 +52,7 @@ from descriptors.linalg.krylov import (
 )
 from descriptors.linalg.residuals import polish, residuals
 from descriptors.linalg.result import EigenResult, EigenSolverError, Timed, timed_result
+from descriptors.linalg.small_eigh import eigh
 
 log = logging.getLogger(__name__)
 
@@ -286,7 +287,7 @@ def _exact_pairs(A, B, V, shift) -> tuple[np.ndarray, np.ndarray]:
     L = np.linalg.cholesky(0.5 * (M + M.T))
     V = sla.solve_triangular(L, V.T, lower=True).T
     H = V.T @ (A @ V)
-    lam, U = np.linalg.eigh(0.5 * (H + H.T))
+    lam, U = eigh(0.5 * (H + H.T))
     return 1.0 / (lam - shift), np.ascontiguousarray(V @ U)
 
 

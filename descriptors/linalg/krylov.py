@@ -49,6 +49,7 @@ from descriptors.linalg.blocks import (
     subtract,
 )
 from descriptors.linalg.pages import mapped_empty
+from descriptors.linalg.small_eigh import eigh
 
 log = logging.getLogger(__name__)
 
@@ -177,7 +178,7 @@ def _chol_qr(
             R = R2 @ R
         return Wn, BWn, R
     # Rank deficient: keep the well-determined directions, refill the rest at random.
-    s, U = np.linalg.eigh(Ms)
+    s, U = eigh(Ms)
     keep = s > 1e-10 * max(s[-1], 1e-300)
     sq = np.sqrt(s[keep])
     Wk = W @ ((dinv[:, None] * U[:, keep]) / sq[None, :])
@@ -454,7 +455,7 @@ def block_krylov_schur(
             continue  # no pair can have converged yet, and no restart is due
         # Rayleigh–Ritz on the active part; locked pairs keep their θ.
         H = G[nl:ndone, nl:ndone]
-        theta, Y = np.linalg.eigh(0.5 * (H + conj_t(H)))
+        theta, Y = eigh(0.5 * (H + conj_t(H)))
         # largest |θ|: the eigenvalues nearest σ, also when A − σB is indefinite
         order = np.argsort(-np.abs(theta), kind="stable")
         theta, Y = theta[order], Y[:, order]

@@ -13,6 +13,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from descriptors.linalg.blocks import column_dots, conj_t, herm_dot, panel_sizes, permute_columns
+from descriptors.linalg.small_eigh import eigh
 
 log = logging.getLogger(__name__)
 
@@ -86,7 +87,7 @@ def polish(A, B, lam, X, shift, fac):
     Y, BY = Y @ Li, BY @ Li
     AY = A @ Y
     H = herm_dot(Y, AY)
-    mu, U = np.linalg.eigh(0.5 * (H + conj_t(H)))
+    mu, U = eigh(0.5 * (H + conj_t(H)))
     X[:, bad], lam = Y @ U, lam.copy()
     del Y
     lam[bad] = mu
