@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from bundledna.cli import main
@@ -55,3 +56,14 @@ def test_save_solid_needs_tetrahedralize(tmp_path, capsys):
     assert main(args) == 1
     last = capsys.readouterr().err.strip().splitlines()[-1]
     assert last.startswith("error:") and "--save-solid" in last
+
+
+def test_hks_save_solid_reproduces_the_signature(tmp_path):
+    kept, a, b = tmp_path / "torus.vtu", tmp_path / "a.npz", tmp_path / "b.npz"
+    common = ["--k", "8", "--times", "1", "--jobs", "1"]
+    mesh = str(shared_mesh("torus.obj"))
+    assert main(["hks", mesh, "--tetrahedralize", "0.2", "--save-solid", str(kept), *common,
+                 "--out", str(a)]) == 0  # fmt: skip
+    assert main(["hks", str(kept), *common, "--out", str(b)]) == 0
+    with np.load(a, allow_pickle=False) as za, np.load(b, allow_pickle=False) as zb:
+        np.testing.assert_allclose(za["hks"], zb["hks"], rtol=1e-12)
