@@ -19,13 +19,13 @@ from pathlib import Path
 import numpy as np
 
 from descriptors.bundles.direction_fields import smoothest_field
-from descriptors.bundles.problem import load_mesh, prepare
+from descriptors.bundles.problem import prepare
 from descriptors.common.extras import require
 from descriptors.mesh.measure import edge_lengths
 from descriptors.surfaces.sphere import sphere
 from experiments.data import MESHES
-from experiments.outputs import write_json
 from experiments.report.camera import plotly_layout, up_rotation
+from experiments.report.shown import shown_mesh, write_figure
 
 __all__ = ["field_view", "write_field_view"]
 
@@ -190,16 +190,11 @@ def write_field_view(
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    path = Path(mesh) if mesh is not None else MESHES / "spot.obj"
-    if path.is_file():
-        V, F = load_mesh(path)
-        label = path.name
-        view, up = ((15.0, 35.0), "y") if path.name == "spot.obj" else ((20.0, -60.0), "z")
-    else:
-        V, F = sphere(4)
-        label, view, up = "icosphere (4 subdivisions)", (20.0, -60.0), "z"
+    V, F, label, view, up = shown_mesh(
+        mesh, MESHES / "spot.obj", ((15.0, 35.0), "y"), lambda: sphere(4),
+        "icosphere (4 subdivisions)",
+    )  # fmt: skip
     fig, summary = field_view(V, F, symmetries=tuple(symmetries), label=label, view=view, up=up)
-    (out / "field_figure.json").write_text(pio.to_json(fig, validate=True), encoding="utf-8")
-    summary["files"] = {"figure": "field_figure.json"}
-    write_json(out / "field_view.json", summary, {"mesh": label, "symmetries": list(symmetries)})
-    return summary
+    params = {"mesh": label, "symmetries": list(symmetries)}
+    figure = pio.to_json(fig, validate=True)
+    return write_figure(out, "field_figure.json", figure, summary, "field_view.json", params)

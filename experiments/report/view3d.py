@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
-from descriptors.bundles.problem import load_mesh, prepare
+from descriptors.bundles.problem import prepare
 from descriptors.bundles.solve import solve_bundles
 from descriptors.common.extras import require
 from descriptors.signatures.geometry_aware import nontrivial_chis
@@ -40,8 +40,8 @@ from descriptors.signatures.heat import auto_times, spectra_hks
 from descriptors.signatures.zero_sets import bundle_zero_set
 from descriptors.surfaces.torus_of_revolution import torus_of_revolution
 from experiments.data import MESHES
-from experiments.outputs import write_json
 from experiments.report.camera import plotly_layout, up_rotation
+from experiments.report.shown import shown_mesh, write_figure
 
 __all__ = ["bundle_view", "write_view"]
 
@@ -338,16 +338,11 @@ def write_view(
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    path = Path(mesh) if mesh is not None else MESHES / "kitten.off"
-    if path.is_file():
-        V, F = load_mesh(path)
-        label = path.name
-        view, up = KITTEN_VIEW if path.name == "kitten.off" else ((20.0, -60.0), "z")
-    else:
-        V, F = torus_of_revolution(1.0, 0.4, 80, 32)
-        label, view, up = "torus of revolution R=1 r=0.4", (45.0, -60.0), "z"
+    V, F, label, view, up = shown_mesh(
+        mesh, MESHES / "kitten.off", KITTEN_VIEW, lambda: torus_of_revolution(1.0, 0.4, 80, 32),
+        "torus of revolution R=1 r=0.4", ((45.0, -60.0), "z"),
+    )  # fmt: skip
     fig, summary = bundle_view(V, F, chi=chi, k=k, label=label, view=view, up=up)
-    (out / "figure.json").write_text(pio.to_json(fig, validate=True), encoding="utf-8")
-    summary["files"] = {"figure": "figure.json"}
-    write_json(out / "view3d.json", summary, {"mesh": label, "chi": chi, "k": k})
-    return summary
+    figure = pio.to_json(fig, validate=True)
+    params = {"mesh": label, "chi": chi, "k": k}
+    return write_figure(out, "figure.json", figure, summary, "view3d.json", params)
