@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 
 from experiments.connection_descriptors import BLOCK_LABELS, VARIANTS
+from experiments.figures_shrec import interval_bars
 from experiments.outputs import markdown_table
 
 RETRIEVAL_MEASURES = ("NN", "FT", "ST", "DCG", "mAP")
@@ -115,23 +116,9 @@ def markdown(doc: dict) -> str:
 
 
 def _bars(ax, frame: pd.DataFrame, key: str, names, measure: str, groups, gkey: str, colors):
-    x = np.arange(len(groups))
-    w = 0.8 / len(names)
-    for n, name in enumerate(names):
-        g = frame[frame[key] == name].set_index(gkey).reindex(groups)
-        mean = g[measure].to_numpy(dtype=float)
-        err = [mean - g[f"{measure}_lo"].to_numpy(float), g[f"{measure}_hi"].to_numpy(float) - mean]
-        ax.bar(
-            x + (n - (len(names) - 1) / 2) * w,
-            mean,
-            w,
-            yerr=err,
-            capsize=1.5,
-            color=colors[name],
-            label=name,
-            error_kw={"elinewidth": 0.8},
-        )
-    ax.set_xticks(x, [str(g).replace("_", " ") for g in groups], rotation=30, ha="right")
+    interval_bars(ax, frame, key, names, measure, groups, colors, gkey)
+    ax.set_xticks(np.arange(len(groups)), [str(g).replace("_", " ") for g in groups],
+                  rotation=30, ha="right")  # fmt: skip
     ax.grid(alpha=0.3, axis="y")
 
 

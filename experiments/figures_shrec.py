@@ -73,14 +73,18 @@ COLORS = {
 PLOTTED_DIFFERENCES = ("pooled-trivial", "ranked-trivial", "hks-bundle-hks")
 
 
-def _bars(ax, t: pd.DataFrame, key: str, names, measure: str, groups: list, colors: dict) -> None:
-    """One bar per group and name (the rows of ``t`` whose ``key`` is that name), with intervals."""
+def interval_bars(
+    ax, t: pd.DataFrame, key: str, names, measure: str, groups: list, colors: dict,
+    gkey: str = "queries",
+) -> None:  # fmt: skip
+    """One bar per group (the rows' ``gkey``) and name (the rows whose ``key`` is that name),
+    with the intervals ``measure_lo`` to ``measure_hi``."""
     x = np.arange(len(groups))
     w = 0.8 / len(names)
     for n, name in enumerate(names):
-        g = t[t[key] == name].set_index("queries").reindex(groups)
-        mean = g[measure].to_numpy()
-        err = [mean - g[f"{measure}_lo"].to_numpy(), g[f"{measure}_hi"].to_numpy() - mean]
+        g = t[t[key] == name].set_index(gkey).reindex(groups)
+        mean = g[measure].to_numpy(dtype=float)
+        err = [mean - g[f"{measure}_lo"].to_numpy(float), g[f"{measure}_hi"].to_numpy(float) - mean]
         ax.bar(
             x + (n - (len(names) - 1) / 2) * w,
             mean,
@@ -114,7 +118,7 @@ def plot(doc: dict, path: Path) -> None:
         for j, m in enumerate(MEASURES):
             ax = axes[i, j]
             t = table[table["rule"] == rule]
-            _bars(ax, t, "descriptor", DESCRIPTORS, m, groups, COLORS)
+            interval_bars(ax, t, "descriptor", DESCRIPTORS, m, groups, COLORS)
             ax.set_xticks(x, labels, rotation=30, ha="right")
             ax.set_ylim(0, 1.05)
             ax.grid(alpha=0.3, axis="y")
@@ -126,7 +130,7 @@ def plot(doc: dict, path: Path) -> None:
     for j, rule in enumerate(rules):
         ax = axes[-1, j]
         t = diffs[diffs["rule"] == rule]
-        _bars(ax, t, "difference", PLOTTED_DIFFERENCES, "mAP", groups, dcolors)
+        interval_bars(ax, t, "difference", PLOTTED_DIFFERENCES, "mAP", groups, dcolors)
         ax.axhline(0, color="k", lw=0.8)
         ax.set_xticks(x, labels, rotation=30, ha="right")
         ax.grid(alpha=0.3, axis="y")
