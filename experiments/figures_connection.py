@@ -24,6 +24,9 @@ COLORS = {
     "connection": "tab:red",
     "connection-convention": "tab:purple",
 }
+# the paired differences of each variant against the trivial descriptor, in its colour
+DIFFERENCES = [f"{v}-trivial" for v in VARIANTS if v != "trivial"]
+DIFFERENCE_COLORS = {f"{v}-trivial": c for v, c in COLORS.items()}
 FLOOR = 1e-4  # the stability panel's floor: exact invariance (scaling) is ~1e-13
 # the colours of the variants made of each block alone, so that the panels read together
 BLOCK_COLORS = {"trivial": "tab:blue", "T1": "tab:cyan", "L1": "tab:olive", "L2": "tab:brown"}
@@ -147,9 +150,9 @@ def plot(doc: dict, path: Path) -> None:
         axes[0, 0].set_ylim(0, 1.05)
         axes[0, 0].set_ylabel("mAP (95 % CI)")
         axes[0, 0].set_title("retrieval: mAP per dataset", fontsize=10)
-        dn = [f"{v}-trivial" for v in VARIANTS if v != "trivial"]
-        dcolors = {f"{v}-trivial": c for v, c in COLORS.items()}
-        _bars(axes[0, 1], diffs, "difference", dn, "mAP", names, "dataset", dcolors)
+        _bars(
+            axes[0, 1], diffs, "difference", DIFFERENCES, "mAP", names, "dataset", DIFFERENCE_COLORS
+        )
         axes[0, 1].axhline(0, color="k", lw=0.8)
         _show_zero(axes[0, 1], diffs)
         axes[0, 1].set_ylabel("mAP − trivial mAP (95 % CI)")
@@ -162,9 +165,7 @@ def plot(doc: dict, path: Path) -> None:
             d0 = d0[(d0["rule"] == rob["main_rule"]) & (d0["queries"] == "all")]
             d = pd.concat([d, d0.assign(queries="all, genus 0")])
         groups = [*rob["transformations"], "all"] + (["all, genus 0"] if not d0.empty else [])
-        dn = [f"{v}-trivial" for v in VARIANTS if v != "trivial"]
-        dcolors = {f"{v}-trivial": c for v, c in COLORS.items()}
-        _bars(axes[1, 0], d, "difference", dn, "mAP", groups, "queries", dcolors)
+        _bars(axes[1, 0], d, "difference", DIFFERENCES, "mAP", groups, "queries", DIFFERENCE_COLORS)
         axes[1, 0].axhline(0, color="k", lw=0.8)
         _show_zero(axes[1, 0], d)
         axes[1, 0].set_ylabel("mAP − trivial mAP (95 % CI)")
