@@ -51,16 +51,17 @@ def test_spectrum_of_a_solid_p2_dirichlet(solid_file, capsys):
     assert [b["chi"] for b in doc["bundles"]] == ["1"]
 
 
-@pytest.mark.parametrize(
-    "extra, message",
-    [
-        (["--order", "3"], "tetrahedral element order"),
-        (["--holonomy", "0.25"], "triangle meshes"),
-        (["--weld"], "triangle meshes"),
-        (["--tangent", "1"], "triangle meshes"),
-        (["--degree", "2"], "triangle meshes"),
-    ],
-)
+# options of triangle meshes, and the error line each gives on a solid
+NOT_ON_SOLIDS = [
+    (["--order", "3"], "tetrahedral element order"),
+    (["--holonomy", "0.25"], "triangle meshes"),
+    (["--weld"], "triangle meshes"),
+    (["--tangent", "1"], "triangle meshes"),
+    (["--degree", "2"], "triangle meshes"),
+]
+
+
+@pytest.mark.parametrize("extra, message", NOT_ON_SOLIDS)
 def test_solid_options_that_do_not_apply(solid_file, capsys, extra, message):
     assert main(["spectrum", str(solid_file), "--k", "3"] + extra) == 1
     err = capsys.readouterr().err.strip().splitlines()
@@ -115,14 +116,7 @@ def test_hks_of_a_solid(solid_file, tmp_path, capsys):
 
 @pytest.mark.parametrize(
     "extra, message",
-    [
-        (["--order", "3"], "tetrahedral element order"),
-        (["--holonomy", "0.25"], "triangle meshes"),
-        (["--weld"], "triangle meshes"),
-        (["--tangent", "1"], "triangle meshes"),
-        (["--degree", "2"], "triangle meshes"),
-        (["--bundle", "01"], "beta = 1"),
-    ],
+    [*NOT_ON_SOLIDS, (["--bundle", "01"], "beta = 1")],
 )
 def test_hks_options_that_do_not_apply_to_a_solid(solid_file, tmp_path, capsys, extra, message):
     args = ["hks", str(solid_file), "--k", "4", "--out", str(tmp_path / "h.csv")]
