@@ -7,6 +7,7 @@ file. The bundles' spectra are computed on the result by :mod:`descriptors.bundl
 
 from __future__ import annotations
 
+import functools
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -18,7 +19,7 @@ from descriptors.discretization.assembly import Discretization, discretize
 from descriptors.mesh.readers import display_path, read_mesh
 from descriptors.mesh.validate import MeshInfo, mesh_info, validate_and_measure, validate_mesh
 from descriptors.mesh.weld import weld_tolerance, weld_vertices
-from descriptors.topology.generators import Generators, tree_cotree
+from descriptors.topology.generators import GENERATOR_METHODS, Generators, tree_cotree
 
 BOUNDARY_CONDITIONS = ("neumann", "dirichlet")
 
@@ -55,22 +56,42 @@ class BundleProblem(DirichletNodes):
     V, F, L : arrays
         Validated vertices, faces and edge lengths.
     info : MeshInfo
-    generators : Generators
     discretization : Discretization
     boundary_condition : tuple of str
         One of ``"neumann"``/``"dirichlet"`` per boundary loop (empty for a closed surface).
     dirichlet_dofs : (d,) int array
         Global nodes removed by Dirichlet conditions.
+    generator_method : {"shortest", "bfs"}
+        Tree–cotree variant of :attr:`generators`.
+    generator_root : int or None
+        Base vertex of the trees on a closed surface.
     """
 
     V: np.ndarray
     F: np.ndarray
     L: np.ndarray
     info: MeshInfo
-    generators: Generators
     discretization: Discretization
     boundary_condition: tuple[str, ...]
     dirichlet_dofs: np.ndarray
+    generator_method: str = "shortest"
+    generator_root: int | None = None
+
+    @functools.cached_property
+    def generators(self) -> Generators:
+        """The tree–cotree generators, built on first use and kept.
+
+        A solve of the trivial bundle alone (classic Shape-DNA, ``index``'s default) never
+        needs them; at 640k vertices they cost about as much as validating the mesh.
+        """
+        return tree_cotree(
+            self.F,
+            self.L,
+            self.discretization.topo,
+            method=self.generator_method,
+            root=self.generator_root,
+            connected_beta=self.info.beta,
+        )
 
     @property
     def order(self) -> int:
@@ -78,7 +99,7 @@ class BundleProblem(DirichletNodes):
 
     @property
     def beta(self) -> int:
-        return self.generators.beta
+        return self.info.beta
 
 
 def parse_boundary_condition(bc: str | Sequence[str], n_loops: int) -> tuple[str, ...]:
@@ -186,12 +207,16 @@ def prepare(
             raise ValueError("weld cannot be combined with intrinsic edge lengths")
         w = weld_vertices(V, F, weld_tolerance(weld))
         V, F = w.V, w.F
+    if generators not in GENERATOR_METHODS:
+        # tree_cotree's own message: the trees are built later, on first use
+        raise ValueError(
+            f"unknown generator method {generators!r}; choose from {GENERATOR_METHODS}"
+        )
     V, F, L, topo, area = validate_and_measure(V, F, lengths, largest_component)
     # validation refuses or drops all but one component
     info = mesh_info(F, L, topo, components=1, area=area)
-    gens = tree_cotree(F, L, topo, method=generators, root=root, connected_beta=info.beta)
     disc = discretize(F, L, order, topo, area=area)
     bcs = parse_boundary_condition(bc, info.boundary_loops)
     dirichlet_loops = [i for i, c in enumerate(bcs) if c == "dirichlet"]
     ddofs = disc.boundary_dofs(dirichlet_loops) if dirichlet_loops else np.zeros(0, np.int64)
-    return BundleProblem(V, F, L, info, gens, disc, bcs, ddofs)
+    return BundleProblem(V, F, L, info, disc, bcs, ddofs, generators, root)

@@ -21,7 +21,7 @@ from descriptors.bundles.workers import check_workers, run_bundles
 from descriptors.linalg.eigen import DENSE_LIMIT, eigensolve
 from descriptors.linalg.factorization import Analyses
 from descriptors.linalg.result import EigenResult
-from descriptors.topology.classes import transition_set
+from descriptors.topology.classes import parse_chi, transition_set
 
 
 @dataclass(frozen=True)
@@ -140,7 +140,10 @@ def solve_bundle(
     :func:`descriptors.linalg.eigen.eigensolve` (``method``, ``block``, ``ncv``, ``tol``,
     ``maxiter``, ``X0`` warm start in the bundle's gauge, ...).
     """
-    S = transition_set(problem.generators, chi)
+    if parse_chi(chi, problem.beta).any():
+        S = transition_set(problem.generators, chi)
+    else:  # no sign changes: the generators are not needed
+        S = np.zeros(len(problem.discretization.topo.edges), dtype=bool)
     node = None if signs is None else _bundle_signs(signs, chi)
     A, B = problem.discretization.matrices(S, gauge=node)
     n = problem.discretization.n_dofs

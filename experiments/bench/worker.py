@@ -81,6 +81,8 @@ def run_bundledna(task) -> dict:
     gen = task.get("generators", "shortest")
     try:
         problem = prepare(V, F, task.get("order", 1), lengths=L, generators=gen)
+        if task.get("bundles", "trivial") != "trivial":
+            _ = problem.generators  # built on first use: here, with the preparation
     except TopologyError:
         # shortest-path tree-cotree failed on some large meshes (reported); BFS trees give
         # the same spectra (they only change the representatives of the classes)
