@@ -180,18 +180,27 @@ def test_large_mesh_round_trip(tmp_path, monkeypatch):
 
 
 def test_decimal_columns_match_python_floats():
-    """numpy's block parser gives the numbers ``float`` gives, to the last bit, or declines."""
-    from descriptors.mesh.tokens import decimal_columns
+    """numpy's block parser gives the numbers ``float`` gives, to the last bit, whatever the
+    whitespace between them, or declines."""
+    from descriptors.mesh import tokens
 
     rng = np.random.default_rng(7)
-    x = rng.standard_normal((500, 4)) * 10.0 ** rng.integers(-300, 300, (500, 4))
-    texts = [[f"{v:.17g}" for v in r] for r in x]
+    x = rng.standard_normal((2000, 4)) * 10.0 ** rng.integers(-300, 300, (2000, 4))
+    x[::3] = rng.uniform(-1.0, 1.0, x[::3].shape)
+    formats = ("{:.17g}", "{!r}", "{:.6e}", "{:.20f}", "{:.3g}")
+    texts = [
+        [formats[(i + j) % 5].format(float(v)) for j, v in enumerate(r)] for i, r in enumerate(x)
+    ]
     texts[0][0], texts[1][1], texts[2][2] = "1e5", "-0.0", "+.5E-3"
-    block = "\n".join(" ".join(r) for r in texts).encode()
-    got = decimal_columns(block, 500, 4, [0, 1, 2])
+    texts[3][0], texts[4][1], texts[5][2] = "1e400", "4.9e-324", "00012."
+    seps = (" ", "  ", "\t", " \t ")
+    lines = [seps[i % 4].join(r) for i, r in enumerate(texts)]
+    block = "\n".join(ln if i % 7 else " " + ln + " \r" for i, ln in enumerate(lines)).encode()
+    got = tokens.decimal_columns(block, 2000, 4, [0, 1, 2])
     want = np.array([[float(t) for t in r[:3]] for r in texts])
     assert got is not None and np.array_equal(got.view(np.uint64), want.view(np.uint64))
     # what it does not judge goes back to the token-by-token path, which has the error
     bad_blocks = (b"1 2 nan", b"1 2 0x1p3", b"1 2 1_0", b"1 2 3.4.5", b"1 2 -", b"1 2 e5")
-    for bad in (*bad_blocks, b"1 2 3 4"):
-        assert decimal_columns(bad, 1, 3, [0, 1, 2]) is None, bad
+    malformed = (b"1 2 1.5e", b"1 2 --1", b"1 2 1-2", b"1 2 +-1", b"1 2 .", b"1 2 1e5.5")
+    for bad in (*bad_blocks, *malformed, b"1 2 3 4", b"1 2"):
+        assert tokens.decimal_columns(bad, 1, 3, [0, 1, 2]) is None, bad

@@ -9,6 +9,7 @@ import numpy as np
 from descriptors.mesh.errors import MeshError
 from descriptors.mesh.tokens import (
     COMMENT,
+    decimal_columns,
     digit_ints,
     float_columns,
     floats,
@@ -88,8 +89,13 @@ def _read_obj_fast(data: bytes, name: str) -> tuple[np.ndarray, np.ndarray] | No
     vruns, fruns = line_runs(begin[is_v], end[is_v]), line_runs(begin[is_f], end[is_f])
     if vruns is None or fruns is None:
         return None
-    tokens = [tok for b, e in vruns for tok in data[b:e].split()]
-    V = float_columns(tokens, nv, k, [1, 2, 3])
+    vblock = b"\n".join(data[b:e] for b, e in vruns)
+    V = None
+    if vblock.count(b"v") == nv:  # every "v" is a key: the rest are numbers
+        V = decimal_columns(vblock.replace(b"v", b" "), nv, k - 1, [0, 1, 2])
+    if V is None:
+        tokens = vblock.split()
+        V = float_columns(tokens, nv, k, [1, 2, 3])
     if V is None:
         return None
     block = b"\n".join(data[b:e] for b, e in fruns)
