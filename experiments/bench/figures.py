@@ -1,8 +1,9 @@
 """The benchmark's tables (Markdown) and plots, from its JSON documents.
 
 :func:`markdown` and :func:`plots` read the document :mod:`experiments.bench.run` writes
-(``bench/results.json``); :func:`targets_markdown` the one of :mod:`experiments.bench.targets`
-(``bench/targets.json``, also the first section of the full run's table).
+(``bench/results.json``); :func:`scorecard_markdown` the one of
+:mod:`experiments.bench.scorecard` (``bench/scorecard.json``, also the first section of the full
+run's table) and :func:`targets_markdown` that of :mod:`experiments.bench.targets`.
 """
 
 from __future__ import annotations
@@ -29,6 +30,8 @@ def markdown(doc: dict) -> str:
         f"Run took {doc['duration_s'] / 60:.1f} min. Command: `{doc['command']}`.",
         "",
     ]
+    if doc.get("scorecard"):
+        L += [scorecard_markdown(doc["scorecard"])]
     if doc.get("targets"):
         L += [targets_markdown(doc["targets"])]
     if doc.get("solid"):
@@ -132,6 +135,41 @@ def markdown(doc: dict) -> str:
                 f"| {_f(r['t_solve'])} | {r['max_rel_error']:.2e} |"
             )
     return "\n".join(L) + "\n"
+
+
+def scorecard_markdown(doc: dict) -> str:
+    """The rows as a Markdown table (ratio, target, met, solves against ARPACK's)."""
+    lines = [
+        f"## Speed targets (k = {doc['k']}, one BLAS thread, median of {doc['reps']})",
+        "",
+        "| row | bundledna | LaPy | ratio | target | met | solves: block / ARPACK |",
+        "|---|---:|---:|---:|---:|---|---|",
+    ]
+    for name, r in doc["rows"].items():
+        unit = "{:.0f} MiB" if r["kind"] == "memory" else "{:.3f} s"
+        solves = "—"
+        if r.get("solves") is not None and r.get("arpack_solves") is not None:
+            mark = "met" if r["solves"] <= r["arpack_solves"] else "not met"
+            solves = f"{r['solves']} / {r['arpack_solves']} ({mark})"
+        met = "—" if r["met"] is None else ("yes" if r["met"] else "**no**")
+        lines.append(
+            f"| {name} | {_f(r['bundledna'], unit)} | {_f(r['lapy'], unit)} | "
+            f"{_f(r['ratio'], '{:.3f}')} | ≤ {r['target']} | {met} | {solves} |"
+        )
+    lines += ["", "Per-phase seconds of the whole-process rows (median):", ""]
+    names = ("read", "prepare", "order", "factorization", "solves", "products", "dense")
+    lines += [
+        "| mesh | run | wall s | start-up | " + " | ".join(names) + " | solves (n) | peak MiB |",
+        "|---|---|" + "---:|" * (len(names) + 4),
+    ]
+    for mesh, runs in doc["phases"].items():
+        for run, ph in runs.items():
+            cells = " | ".join(_f(ph[n]) for n in names)
+            lines.append(
+                f"| {mesh} | {run} | {_f(ph['wall'])} | {_f(ph['start-up'])} | {cells} | "
+                f"{_f(ph['solves_count'], '{}')} | {_f(ph['rss_mib'], '{:.0f}')} |"
+            )
+    return "\n".join(lines) + "\n"
 
 
 def targets_markdown(doc: dict) -> str:

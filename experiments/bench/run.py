@@ -1,9 +1,9 @@
 """Benchmark driver: bundledna vs LaPy, solver variants, accuracy per second, growth with size.
 
 Run ``python -m experiments.bench [--quick] [--reps N] [--out DIR] [--only PART]``; with
-``--only targets``, ``--only solid`` or ``--only sweep`` that part alone runs and replaces its
-section of an existing results file. Every timed run is a
-fresh ``python -m experiments.bench.worker`` subprocess with ``OPENBLAS_NUM_THREADS=1``
+``--only scorecard``, ``--only targets``, ``--only solid`` or ``--only sweep`` that part alone
+runs and replaces its section of an existing results file. Every timed run is a fresh
+``python -m experiments.bench.worker`` subprocess with ``OPENBLAS_NUM_THREADS=1``
 (also OMP/MKL); wall time is measured around the whole process and peak memory is that
 process's own high-water mark (VmHWM, read by the worker), identically for both tools. LaPy
 and bundledna runs alternate (their order swaps every repetition) and medians are reported,
@@ -23,6 +23,7 @@ from pathlib import Path
 from experiments.bench.figures import markdown, plots
 from experiments.bench.meshes import SYNTHETIC
 from experiments.bench.runner import REPO, K, compile_sources, median, run_task
+from experiments.bench.scorecard import run_scorecard
 from experiments.bench.solid import run_solid
 from experiments.bench.studies import (
     compare,
@@ -62,9 +63,10 @@ def main(argv=None) -> int:
     )
     ap.add_argument(
         "--only",
-        choices=("targets", "solid", "sweep"),
+        choices=("scorecard", "targets", "solid", "sweep"),
         default=None,
-        help="run this part alone (the eigensolver targets, the solid row or the size sweep)",
+        help="run this part alone (the speed targets' scorecard, the eigensolver targets, the "
+        "solid row or the size sweep)",
     )
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", stream=sys.stderr)
@@ -89,7 +91,9 @@ def main(argv=None) -> int:
     if args.only:
         return _only(args.only, out, reps, doc, t_start)
     if not args.quick:
-        # the eigensolver targets first, so that a partial run already has them
+        # the speed targets first, so that a partial run already has them
+        doc["scorecard"] = run_scorecard(out, reps)
+        (out / "results.json").write_text(json.dumps(doc, indent=1, default=float))
         doc["targets"] = run_targets(out, reps)
         (out / "results.json").write_text(json.dumps(doc, indent=1, default=float))
         doc["solid"] = run_solid(out, reps)
@@ -202,7 +206,9 @@ def _only(part: str, out: Path, reps: int, doc: dict, t_start: float) -> int:
     path = out / "results.json"
     if path.exists():
         doc = json.loads(path.read_text())
-    if part == "targets":
+    if part == "scorecard":
+        doc[part] = run_scorecard(out, reps)
+    elif part == "targets":
         doc[part] = run_targets(out, reps)
     elif part == "solid":
         doc[part] = run_solid(out, reps)

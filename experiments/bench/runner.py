@@ -56,27 +56,44 @@ def run_task(task: dict) -> dict:
         The worker's result with ``wall`` (seconds) and ``rss_mib``, or ``{"error", "wall"}``
         when the worker failed.
     """
-    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
     cmd = [sys.executable, "-m", "experiments.bench.worker", json.dumps(task)]
+    code, wall, maxrss_mib, out, err = _timed(cmd)
+    if code != 0:
+        msg = err.decode(errors="replace").strip().splitlines()
+        return {"error": msg[-1] if msg else f"exit {code}", "wall": wall}
+    res = json.loads(out.decode().strip().splitlines()[-1])
+    res["wall"] = wall
+    # The worker's own VmHWM: on Linux the parent's ru_maxrss of a child is floored at the
+    # parent's RSS at fork time, so every small run would read the driver's size.
+    res["rss_mib"] = res.get("hwm_mib") or maxrss_mib
+    return res
+
+
+def run_command(args: list[str]) -> dict:
+    """Run a command of this repository's environment (e.g. ``bundledna spectrum ...``) as
+    :func:`run_task` runs a worker: one BLAS thread, whole-process wall time; ``{"wall"}``, or
+    ``{"error", "wall"}`` when it failed."""
+    code, wall, _, _, err = _timed(args)
+    if code != 0:
+        msg = err.decode(errors="replace").strip().splitlines()
+        return {"error": msg[-1] if msg else f"exit {code}", "wall": wall}
+    return {"wall": wall}
+
+
+def _timed(cmd: list[str]) -> tuple[int, float, float, bytes, bytes]:
+    """Exit code, wall seconds, peak RSS (MiB, as the kernel reports it for this child),
+    standard output and error of ``cmd`` run with one BLAS thread from the repository."""
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
     with tempfile.TemporaryFile() as fo, tempfile.TemporaryFile() as fe:
         t0 = time.perf_counter()
         p = subprocess.Popen(cmd, stdout=fo, stderr=fe, env=env, cwd=REPO)
         # wait4 gives this child's own peak RSS (RUSAGE_CHILDREN would be a running maximum)
         _, status, ru = os.wait4(p.pid, 0)
         wall = time.perf_counter() - t0
-        p.returncode = os.waitstatus_to_exitcode(status)
         fo.seek(0)
         fe.seek(0)
         out, err = fo.read(), fe.read()
-    if p.returncode != 0:
-        msg = err.decode(errors="replace").strip().splitlines()
-        return {"error": msg[-1] if msg else f"exit {p.returncode}", "wall": wall}
-    res = json.loads(out.decode().strip().splitlines()[-1])
-    res["wall"] = wall
-    # The worker's own VmHWM: on Linux the parent's ru_maxrss of a child is floored at the
-    # parent's RSS at fork time, so every small run would read the driver's size.
-    res["rss_mib"] = res.get("hwm_mib") or ru.ru_maxrss / 1024.0  # ru_maxrss is in KiB
-    return res
+    return os.waitstatus_to_exitcode(status), wall, ru.ru_maxrss / 1024.0, out, err
 
 
 def rel_diff(a, b) -> float:

@@ -77,7 +77,9 @@ def target_meshes(out: Path) -> dict:
     return {k: str(v) for k, v in meshes.items()}
 
 
-def _phases(rows: list[dict]) -> dict:
+def run_phases(rows: list[dict]) -> dict:
+    """Median phases, wall time, start-up, peak memory, solve count and largest residual of
+    repeated runs of one task (failed runs left out)."""
     ok = [r for r in rows if "error" not in r]
     out = {name: median(ok, key) for name, key in zip(PHASE_NAMES, PHASES, strict=True)}
     starts = [r["wall"] - r["t_in_process"] for r in ok if r.get("t_in_process")]
@@ -110,7 +112,7 @@ def run_targets(out: Path, reps: int) -> dict:
         },
         reps,
     )
-    case = {name: _phases(r) for name, r in rows.items()}
+    case = {name: run_phases(r) for name, r in rows.items()}
     ok = {name: [x for x in r if "error" not in x] for name, r in rows.items()}
     if ok["bundledna"] and ok["bundledna arpack"] and ok["lapy"]:
         case["ratio_vs_lapy"] = case["bundledna"]["wall"] / case["lapy"]["wall"]
@@ -138,7 +140,7 @@ def run_targets(out: Path, reps: int) -> dict:
         },
         max(1, reps - 1),
     )
-    case = {name: _phases(r) for name, r in rows.items()}
+    case = {name: run_phases(r) for name, r in rows.items()}
     ok = [x for x in rows["bundledna all"] if "error" not in x]
     if ok:
         case["n_bundles"] = len(ok[0]["chis"])
@@ -159,7 +161,7 @@ def run_targets(out: Path, reps: int) -> dict:
         {"real χ=10": {**base, "bundles": "10"}, "U(1) a=(0.3, 0)": {**base, "holonomy": "0.3,0"}},
         reps,
     )
-    case = {name: _phases(r) for name, r in rows.items()}
+    case = {name: run_phases(r) for name, r in rows.items()}
     if case["real χ=10"]["wall"] and case["U(1) a=(0.3, 0)"]["wall"]:
         in_process = {
             name: np.median([x["t_solve"] for x in r if "error" not in x])
@@ -173,7 +175,7 @@ def run_targets(out: Path, reps: int) -> dict:
     # 3b. the tangent bundle against the same real bundle (a connection with curvature; the
     # complex factor CHOLMOD's own, no embedding)
     rows = alternate({"real χ=10": {**base, "bundles": "10"}, "TM": {**base, "tangent": 1}}, reps)
-    case = {name: _phases(r) for name, r in rows.items()}
+    case = {name: run_phases(r) for name, r in rows.items()}
     if case["real χ=10"]["wall"] and case["TM"]["wall"]:
         in_process = {
             name: np.median([x["t_solve"] for x in r if "error" not in x])
@@ -209,7 +211,7 @@ def run_targets(out: Path, reps: int) -> dict:
             },
             max(1, reps - 1),
         )
-        case = {name: _phases(r) for name, r in rows.items()}
+        case = {name: run_phases(r) for name, r in rows.items()}
         ok = {name: [x for x in r if "error" not in x] for name, r in rows.items()}
         if ok["bundledna"] and ok["bundledna arpack"]:
             case["n_dofs"] = ok["bundledna"][0]["n_dofs"]

@@ -313,6 +313,26 @@ def run_per_shape(task) -> dict:
     return {"eigenvalues": [np.asarray(lam).tolist()], "per_shape": seconds}
 
 
+def run_load(task) -> dict:
+    """``load_mesh`` (read and validate, bundledna) and ``TriaMesh.read_off`` (LaPy) on one OFF
+    file, alternating in this process, ``task["reps"]`` times each after one warm-up of each
+    (imports paid before); the seconds of each."""
+    from lapy import TriaMesh
+
+    from descriptors.bundles.problem import load_mesh
+
+    readers = {"bundledna": load_mesh, "lapy": TriaMesh.read_off}
+    for read in readers.values():
+        read(task["mesh"])
+    seconds: dict[str, list[float]] = {side: [] for side in readers}
+    for r in range(task.get("reps", 7)):
+        for side in list(readers) if r % 2 == 0 else list(readers)[::-1]:
+            t = time.perf_counter()
+            readers[side](task["mesh"])
+            seconds[side].append(time.perf_counter() - t)
+    return {"load": seconds}
+
+
 def _vm_hwm_mib(pid: int | str = "self") -> float | None:
     """Peak RSS (VmHWM) of a process (default this one) in MiB; None when it cannot be read.
 
@@ -400,6 +420,7 @@ def main() -> int:
         "lapy_solid": run_lapy_solid,
         "bundledna_solid": run_bundledna_solid,
         "per_shape": run_per_shape,
+        "load": run_load,
     }[task["tool"]]
     out = fn(task)
     out["t_in_process"] = time.perf_counter() - T_START
