@@ -29,7 +29,8 @@ def test_costs_and_table():
             assert costs[name]["lnz"] == Analysis(M, ordering=name).lnz
             assert costs[name]["total"] > 0
         rows.append({"mesh": "icosphere 3", "kind": kind, "unknowns": len(V), **costs,
-                     "ratio": 1.0, "amd_fill": 5.0, "chosen": Analysis(M).ordering})  # fmt: skip
+                     "ratio": 1.0, "amd_fill": 5.0, "chosen": Analysis(M).ordering,
+                     "chosen_16": Analysis(M, factorizations=16).ordering})  # fmt: skip
     table = ordering.ordering_markdown(rows).splitlines()
     assert len(table) == 4 and table[3].startswith("| icosphere 3 | complex | 642 |")
-    assert table[2].endswith("| AMD |") and table[3].endswith("| METIS |")
+    assert table[2].endswith("| AMD | METIS |") and table[3].endswith("| METIS | METIS |")

@@ -131,7 +131,6 @@ def test_metis_called_directly_orders_like_cholmods_own_metis(problem, monkeypat
 
 def test_small_patterns_are_ordered_by_amd_with_the_same_solutions(problem, monkeypatch):
     low = cholmod.Lower(shifted(problem, "01"))
-    assert low.n < cholmod.AMD_BELOW
     called = []
     monkeypatch.setattr(cholmod, "metis_order", lambda *a: called.append(a))
     amd = cholmod.Analysis(low)
@@ -149,18 +148,52 @@ def test_complex_patterns_are_ordered_by_metis_at_any_size(problem):
     C = shifted(problem, "01").tocoo()
     a = np.random.default_rng(4).uniform(0.0, 2.0 * np.pi, C.shape[0])
     gauged = sp.csc_matrix((C.data * np.exp(1j * (a[C.row] - a[C.col])), (C.row, C.col)))
-    assert C.shape[0] < cholmod.AMD_BELOW
     assert cholmod.Analysis(gauged).ordering == "metis"
     assert cholmod.Analysis(C).ordering == "amd"
 
 
-def test_a_small_solid_whose_amd_fill_is_large_gets_metis():
+def test_one_factorization_gets_amd_and_several_get_metis(problem, monkeypatch):
+    """A surface factorized once (one bundle) is ordered by AMD; an analysis that serves
+    several factorizations (a worker's bundles) by METIS, whose order it pays once."""
+    assert cholmod.Analysis(cholmod.Lower(shifted(problem)), factorizations=2).ordering == "metis"
+    C = shifted(prepare(*torus_of_revolution(1.0, 0.4, 160, 100)))
+    low = cholmod.Lower(C)
+    once = cholmod.Analysis(low)
+    assert once.ordering == "amd"
+    assert once.lnz <= cholmod.AMD_FILL_PER_LEVEL * np.log2(low.n) * low.indptr[-1]
+    assert cholmod.Analysis(low, factorizations=4).ordering == "metis"
+    # the expected factorizations reach the analysis through Analyses
+    seen = []
+    monkeypatch.setattr(cholmod, "Analysis", lambda p, **kw: seen.append(kw) or once)
+    cholmod.factor(C, factorization.Analyses(factorizations=8))
+    cholmod.factor(C, factorization.Analyses())
+    assert seen == [{"factorizations": 8}, {"factorizations": 1}]
+
+
+def test_bundle_analyses_expect_every_bundle_asked_for(monkeypatch):
+    made = []
+    real = factorization.Analyses
+
+    def spy(factorizations=1):
+        made.append(factorizations)
+        return real(factorizations)
+
+    monkeypatch.setattr("descriptors.bundles.solve.Analyses", spy)
+    p = prepare(*torus_of_revolution(1.0, 0.4, 24, 12))
+    solve_bundles(p, 4, "trivial", workers=1)
+    solve_bundles(p, 4, "all", workers=1)
+    solve_bundles(p, 4, "00,10", workers=2)  # one each, but the order is that of two
+    assert made == [1, 4, 2]
+
+
+@pytest.mark.parametrize("factorizations", [1, 3])
+def test_a_small_solid_whose_amd_fill_is_large_gets_metis(factorizations):
     A, B = prepare_solid(*solid_torus(1.0, 0.4, 40, 5)).discretization.matrices(None)
     low = cholmod.Lower((A + 1e-2 * B).tocsc())
-    assert low.n < cholmod.AMD_BELOW
     amd = cholmod.Analysis(low, ordering="amd")
-    assert amd.lnz > cholmod.AMD_FILL * low.indptr[-1]  # 19 entries per entry of the matrix
-    chosen = cholmod.Analysis(low)
+    # 19 entries per entry of the matrix, 1.6 per level of nested dissection
+    assert amd.lnz > cholmod.AMD_FILL_PER_LEVEL * np.log2(low.n) * low.indptr[-1]
+    chosen = cholmod.Analysis(low, factorizations=factorizations)
     assert chosen.ordering == "metis" and chosen.lnz < amd.lnz
     assert chosen.lnz == cholmod.Analysis(low, ordering="metis").lnz
 

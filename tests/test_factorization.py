@@ -133,8 +133,8 @@ _BREAKAGES = {
         ("cholmod", "cholespy"),
     ),
     "metis": (
-        "import descriptors.linalg.metis as m; m.takes_64_bit_indices = lambda lib: False\n"
-        "import descriptors.linalg.cholmod as ch; ch.AMD_BELOW = 0  # METIS on a small mesh",
+        # all four bundles share one analysis: METIS orders it
+        "import descriptors.linalg.metis as m; m.takes_64_bit_indices = lambda lib: False",
         "does not take 64-bit indices",
         ("cholmod", "cholmod"),
     ),

@@ -144,7 +144,7 @@ def solve_solid_bundles(
         "eigen_options": eigen_options,
         # before the workers fork, so they share them
         "signs": solid_generator_signs(problem) if sum("1" in c for c in chis) > 1 else None,
-        "analyses": Analyses(),
+        "analyses": Analyses(factorizations=len(chis)),
         "parent": os.getpid(),
         "solve_one": _solve_one,
     }

@@ -280,8 +280,9 @@ def solve_bundles(
         # computed before the workers fork, so they share them
         "signs": generator_signs(problem) if sum("1" in c for c in chis) > 1 else None,
         # one symbolic factorization for all bundles (they share the sparsity pattern); each
-        # worker process makes its own on its first bundle
-        "analyses": Analyses(),
+        # worker process makes its own on its first bundle. Its order is chosen for all the
+        # bundles asked for, however they are shared out: the same numbers for any workers
+        "analyses": Analyses(factorizations=len(chis)),
         "parent": os.getpid(),
         "solve_one": _solve_one,
     }

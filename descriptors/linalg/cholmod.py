@@ -5,9 +5,9 @@ own class orders and analyses the matrix again for every factorization; all bund
 share one sparsity pattern, so this module calls CHOLMOD directly (ctypes, through
 :mod:`descriptors.linalg.cholmod_library`, whose layout check guards the calls) with:
 
-- one analysis per pattern (:class:`Analysis`): a fill-reducing ordering (CHOLMOD's AMD for
-  a real matrix below :data:`AMD_BELOW` unknowns, METIS nested dissection otherwise,
-  :func:`descriptors.linalg.metis.metis_order`) and a supernodal symbolic factorization,
+- one analysis per pattern (:class:`Analysis`): a fill-reducing ordering (CHOLMOD's AMD or
+  METIS nested dissection, :func:`descriptors.linalg.metis.metis_order`, chosen by how many
+  matrices the analysis serves and by AMD's fill) and a supernodal symbolic factorization,
   reused by every factorization with that pattern;
 - per matrix (:class:`Factor`), a supernodal numeric factorization, which runs in dense
   blocks through the BLAS. A real factor is converted to a simplicial LL' factor with the
@@ -58,17 +58,19 @@ DESCRIPTION = (
 # the backend factorizes complex Hermitian matrices itself (no real embedding)
 COMPLEX_NATIVE = True
 
-# Below this many unknowns AMD's order (a fifth of METIS' time) saves more than its extra fill
-# (1.16-1.25x at 10k) costs the factorization and fifty block solves of a real matrix:
-# ordering, factorization and solves 0.75-0.86x METIS' at 10k on four kinds of mesh, 1.01x at
-# 20k, 1.03-1.05x at 30k and 40k on spheres. A complex factor's arithmetic is four times the
-# work on the same fill, and there METIS is the faster at 10k already (AMD 1.05-1.12x):
-# complex patterns always get METIS (docs/benchmarks.md, "Fill-reducing order by size").
-AMD_BELOW = 15_000
-# ... unless AMD's factor holds more than this many entries per entry of the lower triangle:
-# 4.7-11.3 on surfaces (P1-P3) and the P2 handlebody, where AMD is 0.68-0.87x, but 18-45 on
-# solid tori, where METIS is 1.25-2.4x faster (a 3-D graph's nested dissection gains more)
-AMD_FILL = 14.0
+# The order of a real pattern factorized once (one bundle: classic Shape-DNA, what index pays
+# per shape) is AMD's: METIS costs four to eight times AMD's order and, with CHOLMOD on the
+# optimized BLAS, saves less than that in the factorization and some fifty block solves:
+# ordering, factorization and solves with AMD 0.65-0.98x METIS' on surfaces from 10k to 640k
+# vertices (P1, P2, P3) -- unless AMD's factor holds more than AMD_FILL_PER_LEVEL x log2(n)
+# entries per entry of the lower triangle: 0.53-0.98 on those surfaces (1.06 on the 640k
+# kitten, a tie), 0.37 on the P2 handlebody (AMD 0.65x), 1.7-3.1 on solid tori, where METIS
+# is 1.02-1.28x faster (a 3-D graph's nested dissection gains more). An analysis that serves
+# several factorizations (the bundles of a solve) pays METIS' order once for its smaller
+# fill in every factor and solve, and a
+# complex factor's arithmetic is four times the work on the same fill: both get METIS.
+# docs/benchmarks.md, "Fill-reducing order by size".
+AMD_FILL_PER_LEVEL = 1.0
 
 _P = ct.POINTER
 
@@ -144,8 +146,12 @@ class Analysis:
     lib : optional
         From :func:`descriptors.linalg.cholmod_library.load` (loaded when not given).
     ordering : {None, "amd", "metis"}
-        Fill-reducing ordering; None chooses AMD for a real pattern below :data:`AMD_BELOW`
-        unknowns whose AMD fill stays below :data:`AMD_FILL`, METIS otherwise.
+        Fill-reducing ordering. None chooses AMD for a real pattern factorized once, then
+        METIS when AMD's fill is that of a 3-D graph (:data:`AMD_FILL_PER_LEVEL`); METIS for
+        several ``factorizations`` and for a complex pattern.
+    factorizations : int
+        How many matrices of this pattern are to be factorized (the bundles of a solve), for
+        the choice of ``ordering``.
 
     Raises
     ------
@@ -155,7 +161,9 @@ class Analysis:
         If CHOLMOD refuses the matrix, or for an unknown ``ordering``.
     """
 
-    def __init__(self, C: sp.spmatrix, lib=None, ordering: str | None = None):
+    def __init__(
+        self, C: sp.spmatrix, lib=None, ordering: str | None = None, factorizations: int = 1
+    ):
         if ordering not in (None, "amd", "metis"):
             raise ValueError(f"ordering must be None, 'amd' or 'metis', got {ordering!r}")
         lib = lib or load()
@@ -167,10 +175,11 @@ class Analysis:
         low = self.pattern
         chosen = ordering is None
         if chosen:
-            ordering = "amd" if low.n < AMD_BELOW and not low.complex else "metis"
+            ordering = "amd" if factorizations <= 1 and not low.complex else "metis"
         self.symbolic = None
         self._analyse(ordering)
-        if chosen and ordering == "amd" and self.lnz > AMD_FILL * low.indptr[-1]:
+        limit = AMD_FILL_PER_LEVEL * np.log2(max(low.n, 2)) * low.indptr[-1]
+        if chosen and ordering == "amd" and self.lnz > limit:
             # a solid's graph: nested dissection's smaller fill is worth its time
             self._free_symbolic()
             self._analyse("metis")
@@ -311,4 +320,7 @@ def factor(C: sp.spmatrix, analyses=None) -> Factor:
         As :class:`Factor`.
     """
     low = Lower(C)  # one lower triangle for the pattern check and the factor
-    return Factor(low, analyses.of(low, Analysis) if analyses is not None else None)
+    if analyses is None:
+        return Factor(low)
+    uses = analyses.factorizations
+    return Factor(low, analyses.of(low, lambda p: Analysis(p, factorizations=uses)))

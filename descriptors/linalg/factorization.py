@@ -71,14 +71,24 @@ class Analyses:
     problem) gets its own. The backend is chosen when the analyses are made, in the process
     that makes them: worker processes forked from it inherit the choice (and its one warning).
 
+    Parameters
+    ----------
+    factorizations : int
+        How many matrices of one pattern are to be factorized (the bundles of a solve, however
+        they are shared out among workers, so that the order and the numbers do not depend on
+        the workers): an analysis for one factorization orders more cheaply than one that
+        serves many (:class:`descriptors.linalg.cholmod.Analysis`).
+
     Attributes
     ----------
     backend : Backend
         What ``factorization="auto"`` uses in this process (:func:`auto_backend`).
+    factorizations : int
     """
 
-    def __init__(self):
+    def __init__(self, factorizations: int = 1):
         self.backend = auto_backend()
+        self.factorizations = max(1, int(factorizations))
         self._known: list = []
 
     def __len__(self) -> int:

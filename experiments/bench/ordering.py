@@ -4,14 +4,17 @@
 ``OPENBLAS_NUM_THREADS=1 python -m experiments.bench.ordering [--out DIR]`` writes
 ``DIR/ordering.json`` and prints a markdown table. The costs are the parts of a k = 50 solve
 that depend on the order: one analysis, one numeric factorization, and about fifty solves with
-blocks of four right-hand sides (what the block method makes at k = 50). Meshes: the kitten of
-``data/meshes`` (10k) and once subdivided (40k), Fibonacci spheres of 10k to 40k vertices, an
-icosphere of 10k and the 10k cup, a P2 sphere, two solid tori and the P2 handlebody of
-``data/solids``, so that :data:`~descriptors.linalg.cholmod.AMD_BELOW` and
-:data:`~descriptors.linalg.cholmod.AMD_FILL` rest on more than one kind of mesh. The 10k
+blocks of four right-hand sides (what the block method makes at k = 50), on the matrix in the
+eigensolver's bandwidth-reducing order and with CHOLMOD on the BLAS the command line gives it
+(:func:`~descriptors.linalg.runtime.configure_process`). Meshes: the kitten of
+``data/meshes`` (10k) and subdivided once and twice (40k, 160k), Fibonacci spheres of 10k to
+100k vertices, icospheres of 10k and 164k and the 10k cup, a P2 sphere, two solid tori and the
+P2 handlebody of ``data/solids``, so that the thresholds of
+:class:`~descriptors.linalg.cholmod.Analysis` rest on more than one kind of mesh. The 10k
 surfaces also give a complex Hermitian matrix of the same pattern (:func:`gauged`: unitarily
 equivalent, so as well conditioned), whose factorization and solves cost about four times the
-real ones. "chosen" is what :class:`~descriptors.linalg.cholmod.Analysis` picks by itself.
+real ones. "chosen" is what :class:`~descriptors.linalg.cholmod.Analysis` picks by itself for
+one factorization (one bundle), "chosen, 16" for an analysis serving sixteen.
 """
 
 from __future__ import annotations
@@ -23,10 +26,12 @@ from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from descriptors.bundles.problem import prepare
 from descriptors.bundles.solid_problem import prepare_solid
 from descriptors.linalg.cholmod import Analysis, Factor
+from descriptors.linalg.runtime import configure_process
 from descriptors.mesh.readers import read_mesh
 from descriptors.mesh.solid_readers import read_solid
 from descriptors.surfaces.solids import solid_torus
@@ -46,10 +51,12 @@ def ordering_matrices(rng: np.random.Generator):
 
     kitten = read_mesh(MESHES / "kitten.off")
     surfaces = {"kitten": kitten, "kitten x1": igl.upsample(*kitten)}
-    for n in (10_000, 20_000, 30_000, 40_000):
+    for n in (10_000, 20_000, 30_000, 40_000, 100_000):
         surfaces[f"fibonacci {n // 1000}k"] = fibonacci_sphere(n)
     surfaces["icosphere 5"] = sphere(5)
     surfaces["cup"] = read_mesh(MESHES / "cup.off")
+    surfaces["kitten x2"] = igl.upsample(*kitten, 2)
+    surfaces["icosphere 7"] = sphere(7)
     for name, (V, F) in surfaces.items():
         C = shifted(prepare(V, F))
         yield name, "real", C
@@ -64,9 +71,11 @@ def ordering_matrices(rng: np.random.Generator):
 
 
 def shifted(problem) -> sp.csc_matrix:
-    """``A − σB`` of a prepared problem's trivial bundle, σ = −0.01."""
+    """``A − σB`` of a prepared problem's trivial bundle, σ = −0.01, in the eigensolver's
+    reverse Cuthill–McKee order."""
     A, B = problem.discretization.matrices(None)
-    return (A + 1e-2 * B).tocsc()
+    perm = reverse_cuthill_mckee(sp.csr_matrix(A), symmetric_mode=True)
+    return (A + 1e-2 * B).tocsr()[perm][:, perm].tocsc()
 
 
 def gauged(C: sp.spmatrix, rng: np.random.Generator) -> sp.csc_matrix:
@@ -109,11 +118,11 @@ def run_ordering(out: Path) -> list[dict]:
     rows = []
     for name, kind, C in ordering_matrices(rng):
         c = order_costs(C, rng)
-        chosen = Analysis(C)
         rows.append({"mesh": name, "kind": kind, "unknowns": C.shape[0], **c,
                      "ratio": c["amd"]["total"] / c["metis"]["total"],
                      "amd_fill": c["amd"]["lnz"] / sp.tril(C).nnz,
-                     "chosen": chosen.ordering})  # fmt: skip
+                     "chosen": Analysis(C).ordering,
+                     "chosen_16": Analysis(C, factorizations=16).ordering})  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
     (out / "ordering.json").write_text(json.dumps(rows, indent=1) + "\n")
     return rows
@@ -123,8 +132,8 @@ def ordering_markdown(rows: list[dict]) -> str:
     """The comparison as a markdown table."""
     lines = [
         "| mesh | matrix | unknowns | AMD: order + factor + solves (s) | METIS (s) "
-        "| AMD fill | fill AMD / METIS | AMD / METIS | chosen |",
-        "|---|---|---:|---|---|---:|---:|---:|---|",
+        "| AMD fill | fill AMD / METIS | AMD / METIS | chosen | chosen, 16 |",
+        "|---|---|---:|---|---|---:|---:|---:|---|---|",
     ]
     for r in rows:
         a, m = r["amd"], r["metis"]
@@ -135,7 +144,7 @@ def ordering_markdown(rows: list[dict]) -> str:
         lines.append(
             f"| {r['mesh']} | {r['kind']} | {r['unknowns']} | {parts[0]} | {parts[1]} | "
             f"{r['amd_fill']:.1f} | {a['lnz'] / m['lnz']:.2f} | {r['ratio']:.2f} | "
-            f"{r['chosen'].upper()} |"
+            f"{r['chosen'].upper()} | {r.get('chosen_16', '—').upper()} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -144,6 +153,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m experiments.bench.ordering", description=__doc__)
     ap.add_argument("--out", default=str(REPO / "bench"), help="output folder")
     args = ap.parse_args(argv)
+    configure_process()  # CHOLMOD on the BLAS the command line gives it
     print(ordering_markdown(run_ordering(Path(args.out))), end="")
     return 0
 
