@@ -61,11 +61,11 @@ COMPLEX_NATIVE = True
 # The order of a real pattern factorized once (one bundle: classic Shape-DNA, what index pays
 # per shape) is AMD's: METIS costs four to eight times AMD's order and, with CHOLMOD on the
 # optimized BLAS, saves less than that in the factorization and some fifty block solves:
-# ordering, factorization and solves with AMD 0.65-0.98x METIS' on surfaces from 10k to 640k
+# ordering, factorization and solves with AMD 0.65-1.00x METIS' on surfaces from 10k to 640k
 # vertices (P1, P2, P3) -- unless AMD's factor holds more than AMD_FILL_PER_LEVEL x log2(n)
 # entries per entry of the lower triangle: 0.53-0.98 on those surfaces (1.06 on the 640k
 # kitten, a tie), 0.37 on the P2 handlebody (AMD 0.65x), 1.7-3.1 on solid tori, where METIS
-# is 1.02-1.28x faster (a 3-D graph's nested dissection gains more). An analysis that serves
+# is 1.10-1.32x faster (a 3-D graph's nested dissection gains more). An analysis that serves
 # several factorizations (the bundles of a solve) pays METIS' order once for its smaller
 # fill in every factor and solve, and a
 # complex factor's arithmetic is four times the work on the same fill: both get METIS.
