@@ -67,8 +67,8 @@ COMPLEX_NATIVE = True
 # kitten, a tie), 0.37 on the P2 handlebody (AMD 0.65x), 1.7-3.1 on solid tori, where METIS
 # is 1.10-1.32x faster (a 3-D graph's nested dissection gains more). An analysis that serves
 # several factorizations (the bundles of a solve) pays METIS' order once for its smaller
-# fill in every factor and solve, and a
-# complex factor's arithmetic is four times the work on the same fill: both get METIS.
+# fill in every factor and solve, and a complex factor's arithmetic is four times the work
+# on the same fill: both get METIS.
 # docs/benchmarks.md, "Fill-reducing order by size".
 AMD_FILL_PER_LEVEL = 1.0
 

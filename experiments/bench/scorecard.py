@@ -34,7 +34,7 @@ from descriptors.mesh.readers import read_mesh
 from descriptors.surfaces.sphere import fibonacci_sphere, sphere
 from experiments.bench.figures import scorecard_markdown
 from experiments.bench.runner import K, add_reps, alternate, part_main, run_command, run_task
-from experiments.bench.targets import run_phases, write_off
+from experiments.bench.targets import all_bundles_tasks, run_phases, write_off
 from experiments.data import MESHES
 
 # row kind -> (quantity, target)
@@ -75,6 +75,10 @@ def _ok(rows: list[dict]) -> list[dict]:
     return [r for r in rows if "error" not in r]
 
 
+def _ratio(ours: float | None, theirs: float | None) -> float | None:
+    return ours / theirs if ours and theirs else None
+
+
 def _row(kind: str, value: float | None, ours, lapy, **extra) -> dict:
     quantity, target = TARGETS[kind]
     met = None if value is None else bool(value <= target)
@@ -99,10 +103,10 @@ def _whole_process(mesh: str, reps: int, memory: bool) -> tuple[list[dict], dict
         "solves": ours["solves_count"],
         "arpack_solves": phases["bundledna arpack"]["solves_count"],
     }
-    ratio = ours["wall"] / theirs["wall"] if ours["wall"] and theirs["wall"] else None
-    out = [_row("large", ratio, ours["wall"], theirs["wall"], **solves)]
+    out = [_row("large", _ratio(ours["wall"], theirs["wall"]), ours["wall"], theirs["wall"],
+                **solves)]  # fmt: skip
     if memory:
-        mem = ours["rss_mib"] / theirs["rss_mib"] if ours["rss_mib"] and theirs["rss_mib"] else None
+        mem = _ratio(ours["rss_mib"], theirs["rss_mib"])
         out.append(_row("memory", mem, ours["rss_mib"], theirs["rss_mib"]))
     return out, phases
 
@@ -114,7 +118,7 @@ def _per_shape(mesh: str, reps: int) -> dict:
     if not (per["lapy"] and per["bundledna"]):
         return _row("per shape", None, None, None)
     ours, theirs = float(np.median(per["bundledna"])), float(np.median(per["lapy"]))
-    return _row("per shape", ours / theirs, ours, theirs, shapes=len(per["bundledna"]))
+    return _row("per shape", _ratio(ours, theirs), ours, theirs, shapes=len(per["bundledna"]))
 
 
 def _command(mesh: str, reps: int, folder: Path) -> dict:
@@ -133,29 +137,14 @@ def _command(mesh: str, reps: int, folder: Path) -> dict:
         key: run_task({"tool": "bundledna", **script, **opts}).get("solves")
         for key, opts in (("solves", {}), ("arpack_solves", {"method": "arpack"}))
     }
-    ratio = ours / theirs if ours and theirs else None
-    return _row("command", ratio, ours, theirs, **counts)
+    return _row("command", _ratio(ours, theirs), ours, theirs, **counts)
 
 
 def _bundles(mesh: str, reps: int) -> tuple[dict, dict]:
-    base = {"mesh": mesh, "k": K, "read": True}
-    rows = alternate(
-        {
-            "lapy": {"tool": "lapy", **base},
-            "bundledna all": {
-                "tool": "bundledna",
-                "bundles": "all",
-                "workers": None,
-                "keep_eigenvectors": False,
-                **base,
-            },  # fmt: skip
-        },
-        max(1, reps - 1),
-    )
+    rows = alternate(all_bundles_tasks(mesh), max(1, reps - 1))
     phases = {name: run_phases(r) for name, r in rows.items()}
     ours, theirs = phases["bundledna all"]["wall"], phases["lapy"]["wall"]
-    ratio = ours / theirs if ours and theirs else None
-    return _row("bundles", ratio, ours, theirs), phases
+    return _row("bundles", _ratio(ours, theirs), ours, theirs), phases
 
 
 def _load(mesh: str) -> dict:
@@ -163,7 +152,7 @@ def _load(mesh: str) -> dict:
     if "error" in res:
         return _row("load", None, None, None)
     ours, theirs = float(np.median(res["load"]["bundledna"])), float(np.median(res["load"]["lapy"]))
-    return _row("load", ours / theirs, ours, theirs)
+    return _row("load", _ratio(ours, theirs), ours, theirs)
 
 
 def run_scorecard(out: Path, reps: int) -> dict:

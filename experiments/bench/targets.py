@@ -59,6 +59,22 @@ def write_off(path: Path, V: np.ndarray, F: np.ndarray) -> Path:
     return path
 
 
+def all_bundles_tasks(mesh: str) -> dict[str, dict]:
+    """One LaPy trivial run and all bundles of ``mesh`` on all cores (``workers=None``, what
+    ``--jobs`` defaults to), eigenvectors dropped as they are solved."""
+    base = {"mesh": mesh, "k": K, "read": True}
+    return {
+        "lapy": {"tool": "lapy", **base},
+        "bundledna all": {
+            "tool": "bundledna",
+            "bundles": "all",
+            "workers": None,
+            "keep_eigenvectors": False,
+            **base,
+        },  # fmt: skip
+    }
+
+
 def target_meshes(out: Path) -> dict:
     """The 100k sphere, the 89k genus-2 mesh and a 10k genus-2 mesh, as OFF files."""
     import igl
@@ -125,21 +141,7 @@ def run_targets(out: Path, reps: int) -> dict:
     doc["cases"]["sphere 100k trivial P1"] = case
 
     # 2. all 16 bundles of the 89k genus-2 mesh on all cores, against one LaPy trivial run
-    g2 = meshes["genus2 89k"]
-    base = {"mesh": g2, "k": K, "read": True}
-    rows = alternate(
-        {
-            "lapy": {"tool": "lapy", **base},
-            "bundledna all": {
-                "tool": "bundledna",
-                "bundles": "all",
-                "workers": None,
-                "keep_eigenvectors": False,
-                **base,
-            },
-        },
-        max(1, reps - 1),
-    )
+    rows = alternate(all_bundles_tasks(meshes["genus2 89k"]), max(1, reps - 1))
     case = {name: run_phases(r) for name, r in rows.items()}
     ok = [x for x in rows["bundledna all"] if "error" not in x]
     if ok:
