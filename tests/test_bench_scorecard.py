@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from experiments.bench.figures import scorecard_markdown
 from experiments.bench.runner import run_command, run_task
-from experiments.bench.scorecard import TARGETS, _row
+from experiments.bench.scorecard import TARGETS, _command, _row
 from experiments.data import MESHES
 
 
@@ -44,3 +44,10 @@ def test_load_task_times_both_readers():
 def test_a_failing_command_reports_its_last_error_line():
     res = run_command(["python", "-c", "import sys; sys.exit('no such mesh')"])
     assert res["error"] == "no such mesh" and res["wall"] > 0
+
+
+def test_command_row_times_the_cli_and_counts_both_paths_solves(tmp_path):
+    row = _command(str(MESHES / "eight-hole.off"), 1, tmp_path)
+    assert row["kind"] == "command" and row["bundledna"] > 0 and row["lapy"] > 0
+    # the counts come from bundledna's block and ARPACK paths, not from LaPy's script
+    assert row["solves"] > 0 and row["arpack_solves"] > 0

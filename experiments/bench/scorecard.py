@@ -134,7 +134,7 @@ def _command(mesh: str, reps: int, folder: Path) -> dict:
     ours = float(np.median(walls["bundledna"])) if walls["bundledna"] else None
     theirs = float(np.median(walls["lapy"])) if walls["lapy"] else None
     counts = {
-        key: run_task({"tool": "bundledna", **script, **opts}).get("solves")
+        key: run_task({**script, "tool": "bundledna", **opts}).get("solves")
         for key, opts in (("solves", {}), ("arpack_solves", {"method": "arpack"}))
     }
     return _row("command", _ratio(ours, theirs), ours, theirs, **counts)
